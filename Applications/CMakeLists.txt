@@ -1,0 +1,1 @@
+# Applications are added by their issues.

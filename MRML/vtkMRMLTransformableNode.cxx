@@ -1,0 +1,88 @@
+#include "vtkMRMLTransformableNode.h"
+
+#include "vtkMRMLScene.h"
+#include "vtkMRMLTransformNode.h"
+
+#include <vtkGeneralTransform.h>
+
+#include <set>
+
+vtkMRMLTransformableNode::vtkMRMLTransformableNode()
+{
+  this->ObserveReferenceRole(TransformReferenceRole(), TransformModifiedEvent);
+}
+
+vtkMRMLTransformNode* vtkMRMLTransformableNode::GetParentTransformNode() const
+{
+  return vtkMRMLTransformNode::SafeDownCast(this->GetNodeReference(TransformReferenceRole()));
+}
+
+bool vtkMRMLTransformableNode::SetAndObserveTransformNodeID(const std::string& transformNodeID)
+{
+  if (!transformNodeID.empty() && this->Scene)
+  {
+    // Walk up from the proposed parent: meeting this node means a cycle.
+    std::set<const vtkMRMLNode*> seen;
+    auto* t = vtkMRMLTransformNode::SafeDownCast(this->Scene->GetNodeByID(transformNodeID));
+    while (t)
+    {
+      if (t == this || !seen.insert(t).second)
+      {
+        vtkErrorMacro("SetAndObserveTransformNodeID: " << transformNodeID << " would make a transform cycle with "
+                                                       << this->GetID());
+        return false;
+      }
+      t = t->GetParentTransformNode();
+    }
+  }
+  this->SetNodeReferenceID(TransformReferenceRole(), transformNodeID);
+  this->InvokeEvent(TransformModifiedEvent);
+  return true;
+}
+
+void vtkMRMLTransformableNode::ApplyTransform(vtkAbstractTransform*)
+{
+  vtkErrorMacro(<< this->GetClassName() << " has no data to transform");
+}
+
+bool vtkMRMLTransformableNode::HardenTransform()
+{
+  vtkMRMLTransformNode* parent = this->GetParentTransformNode();
+  if (!parent)
+  {
+    return true;
+  }
+  if (!parent->IsTransformToWorldLinear() && !this->CanApplyNonLinearTransforms())
+  {
+    vtkErrorMacro("HardenTransform: " << this->GetClassName() << " '" << (this->Name ? this->Name : "")
+                                      << "' cannot take a non-linear transform");
+    return false;
+  }
+  vtkNew<vtkGeneralTransform> toWorld;
+  this->GetTransformToWorld(toWorld);
+  this->ApplyTransform(toWorld);
+  this->SetAndObserveTransformNodeID("");
+  return true;
+}
+
+void vtkMRMLTransformableNode::GetTransformToWorld(vtkGeneralTransform* transform) const
+{
+  transform->Identity();
+  transform->PostMultiply();
+  if (vtkMRMLTransformNode* parent = this->GetParentTransformNode())
+  {
+    parent->GetTransformToWorld(transform);
+  }
+}
+
+void vtkMRMLTransformableNode::UpdateScene(vtkMRMLScene* scene)
+{
+  this->Superclass::UpdateScene(scene);
+}
+
+void vtkMRMLTransformableNode::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  const char* id = this->GetNodeReferenceID(TransformReferenceRole());
+  os << indent << "TransformNodeID: " << (id ? id : "(none)") << "\n";
+}

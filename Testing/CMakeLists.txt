@@ -1,0 +1,1 @@
+# Cross-module regression tests on saved scenes.
