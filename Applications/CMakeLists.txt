@@ -1,1 +1,1 @@
-# Applications are added by their issues.
+add_subdirectory(lapnav)

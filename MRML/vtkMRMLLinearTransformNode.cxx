@@ -76,25 +76,7 @@ void vtkMRMLLinearTransformNode::ApplyTransform(vtkAbstractTransform* transform)
   auto* linear = vtkLinearTransform::SafeDownCast(transform);
   if (!linear)
   {
-    // A general transform made only of linear pieces is linear too: probe it.
-    vtkNew<vtkMatrix4x4> probed;
-    double o[3] = { 0, 0, 0 };
-    double ex[3] = { 1, 0, 0 }, ey[3] = { 0, 1, 0 }, ez[3] = { 0, 0, 1 };
-    double to[3], tx[3], ty[3], tz[3];
-    transform->TransformPoint(o, to);
-    transform->TransformPoint(ex, tx);
-    transform->TransformPoint(ey, ty);
-    transform->TransformPoint(ez, tz);
-    for (int r = 0; r < 3; ++r)
-    {
-      probed->SetElement(r, 0, tx[r] - to[r]);
-      probed->SetElement(r, 1, ty[r] - to[r]);
-      probed->SetElement(r, 2, tz[r] - to[r]);
-      probed->SetElement(r, 3, to[r]);
-    }
-    vtkNew<vtkMatrix4x4> result;
-    vtkMatrix4x4::Multiply4x4(probed, this->Matrix, result);
-    this->SetMatrixTransformToParent(result);
+    vtkErrorMacro("ApplyTransform: a linear transform node cannot take a non-linear transform");
     return;
   }
   vtkNew<vtkMatrix4x4> result;
@@ -126,6 +108,10 @@ void vtkMRMLLinearTransformNode::ReadXMLAttributes(const char** atts)
     {
       vtkNew<vtkMatrix4x4> m;
       mrmlxml::ParseMatrix(a[0], a[1], m);
+      if (m->GetElement(3, 0) != 0 || m->GetElement(3, 1) != 0 || m->GetElement(3, 2) != 0 || m->GetElement(3, 3) != 1)
+      {
+        throw std::runtime_error("attribute 'matrixTransformFromParent': last row must be 0 0 0 1");
+      }
       if (m->Determinant() == 0)
       {
         throw std::runtime_error("attribute 'matrixTransformFromParent': the matrix is singular");

@@ -38,7 +38,12 @@ void vtkMRMLNode::SetID(const std::string& id)
   {
     return;
   }
+  std::string oldID = this->ID;
   this->ID = id;
+  if (this->Scene)
+  {
+    this->Scene->NodeIDChanged(this, oldID);
+  }
   this->InvokeEvent(IDChangedEvent);
 }
 

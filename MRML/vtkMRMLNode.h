@@ -44,6 +44,10 @@ public:
   /// Writes ` name="value"` pairs for this node's state.
   virtual void WriteXML(ostream& of, int indent);
 
+  /// One line on the node's content for listings ("8905 points", "122x101x112
+  /// voxels"); empty when there is nothing to say beyond class and name.
+  virtual std::string GetContentSummary() { return std::string(); }
+
   /// Copies the node's state (not its ID or scene) from another node of the
   /// same class; data (poly data, images) are deep copied.
   virtual void Copy(vtkMRMLNode* node);

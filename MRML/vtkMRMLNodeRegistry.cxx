@@ -6,12 +6,6 @@
 
 #include <vtkNew.h>
 
-// Helpers building the library in parallel add their classes here; headers
-// not yet written are skipped until they exist.
-#if __has_include("vtkMRMLModelNode.h")
-#include "vtkMRMLModelNode.h"
-#define LAPNAV_HAS_MODELS 1
-#endif
 
 namespace
 {

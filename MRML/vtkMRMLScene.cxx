@@ -93,12 +93,16 @@ void XMLCALL EndElementHandler(void* userData, const XML_Char*)
 // that kind, so they are skipped rather than refused.
 const std::set<std::string>& IgnoredSlicerTags()
 {
-  static const std::set<std::string> tags = { "Selection", "Interaction", "View", "Camera", "Slice",
-    "SliceComposite", "Layout", "Crosshair", "ClipModels", "SubjectHierarchy", "ScriptedModule_Hidden",
-    "SliceDisplay", "ColorTable", "ColorTableStorage", "ProceduralColor", "PETProceduralColor", "dGEMRICProceduralColor",
-    "Plot", "PlotChart", "PlotView", "TableView", "Abstract3DView", "SceneView", "SceneViewStorage",
-    "VolumeArchetypeStorage_Hidden", "VolumeProperty", "VolumePropertyStorage", "VolumeRendering",
-    "GPURayCastVolumeRendering", "CPURayCastVolumeRendering", "MultiVolumeRendering", "ViewNode", "Subject" };
+  static const std::set<std::string> tags = { "Selection", "Interaction", "View", "Camera", "Slice", "SliceComposite",
+    "Layout", "Crosshair", "ClipModels", "SubjectHierarchy", "SliceDisplay", "ColorTable", "ColorTableStorage",
+    "ProceduralColor", "PETProceduralColor", "dGEMRICProceduralColor", "Plot", "PlotChart", "PlotSeries", "PlotView",
+    "TableView", "Abstract3DView", "SceneView", "SceneViewStorage", "VolumeProperty", "VolumePropertyStorage",
+    "VolumeRendering", "GPURayCastVolumeRendering", "CPURayCastVolumeRendering", "MultiVolumeRendering",
+    "LabelMapVolumeDisplay", "TransformDisplay", "FolderDisplay", "Text", "TextStorage", "Sequence",
+    "SequenceBrowser", "SequenceStorage", "ScalarVolumeDisplay", "DiffusionTensorVolumeDisplay", "ShaderProperty",
+    "MarkupsLine", "MarkupsAngle", "MarkupsCurve", "MarkupsClosedCurve", "MarkupsPlane", "MarkupsROI",
+    "MarkupsLineDisplay", "MarkupsAngleDisplay", "MarkupsCurveDisplay", "MarkupsPlaneDisplay", "MarkupsROIDisplay",
+    "MarkupsFiducialDisplay", "Annotation", "AnnotationHierarchy", "IGTLConnector", "IGTLQueryNode" };
   return tags;
 }
 
@@ -367,6 +371,20 @@ std::string vtkMRMLScene::GenerateUniqueName(const std::string& base) const
   }
 }
 
+void vtkMRMLScene::NodeIDChanged(vtkMRMLNode* node, const std::string& oldID)
+{
+  auto it = this->NodesByID.find(oldID);
+  if (it != this->NodesByID.end() && it->second == node)
+  {
+    this->NodesByID.erase(it);
+  }
+  this->NodesByID[node->GetID()] = node;
+  for (auto& other : this->Nodes)
+  {
+    other->UpdateReferenceID(oldID, node->GetID());
+  }
+}
+
 void vtkMRMLScene::SetURL(const std::string& url)
 {
   this->URL = url;
@@ -443,7 +461,11 @@ void vtkMRMLScene::ReadSceneFile(const std::string& fileName)
     {
       if (IgnoredSlicerTags().count(e.Tag))
       {
+        // Slicer view and GUI state, or node types LapNav does not model: kept
+        // out of the scene, and said so.
         skippedIDs.insert(id);
+        this->LoadWarnings.push_back(fileName + ":" + std::to_string(e.Line) + ": skipped <" + e.Tag + " id=\"" + id +
+          "\"> (a Slicer node type LapNav does not use)");
         continue;
       }
       ThrowAt(fileName, e.Line, "unknown node type <" + e.Tag + ">");
@@ -616,6 +638,7 @@ bool vtkMRMLScene::Connect(const std::string& fileName)
     return false;
   }
   this->Clear();
+  this->LoadWarnings = scratch->LoadWarnings;
   this->InvokeEvent(StartImportEvent);
   this->MoveNodesFrom(scratch);
   this->URL = scratch->URL;
@@ -641,6 +664,7 @@ bool vtkMRMLScene::Import(const std::string& fileName)
     this->ErrorMessage = e.what();
     return false;
   }
+  this->LoadWarnings = scratch->LoadWarnings;
   // Relative data file names must keep resolving against the imported file's folder.
   for (auto* n : scratch->GetNodesByClass("vtkMRMLStorageNode"))
   {
@@ -731,6 +755,7 @@ bool vtkMRMLScene::CommitMRML(const std::string& fileName)
   std::vector<Planned> plan;
   std::set<std::string> usedNames{ scenePath.filename().string() };
   std::vector<vtkSmartPointer<vtkMRMLNode>> snapshot = this->Nodes;
+  std::vector<std::pair<vtkMRMLStorableNode*, vtkSmartPointer<vtkMRMLStorageNode>>> createdStorage;
   for (auto& node : snapshot)
   {
     auto* storable = vtkMRMLStorableNode::SafeDownCast(node);
@@ -749,6 +774,7 @@ bool vtkMRMLScene::CommitMRML(const std::string& fileName)
       }
       this->AddNode(created);
       storable->SetAndObserveStorageNodeID(created->GetID());
+      createdStorage.emplace_back(storable, created);
       storage = created;
     }
     std::string base = fs::path(storage->GetFileName()).filename().string();
@@ -775,6 +801,12 @@ bool vtkMRMLScene::CommitMRML(const std::string& fileName)
       p.Storage->SetFileName(p.OldFileName);
     }
     this->RootDirectory = oldRoot;
+    // A failed save leaves the scene as it was: no storage nodes of its own.
+    for (auto& c : createdStorage)
+    {
+      c.first->SetAndObserveStorageNodeID("");
+      this->RemoveNode(c.second);
+    }
   };
 
   vtkMRMLAtomicFileSet files;
@@ -786,6 +818,7 @@ bool vtkMRMLScene::CommitMRML(const std::string& fileName)
       this->ErrorMessage = "saving " + NodeLabel(p.Node) + " failed: " + p.Storage->GetErrorMessage() +
         "; the scene on disk was not changed";
       files.Abort();
+      restore();
       this->InvokeEvent(EndSaveEvent);
       return false;
     }

@@ -99,6 +99,11 @@ public:
   std::string WriteToXMLString(const std::string& rootDirectory = std::string());
 
   const std::string& GetErrorMessage() const { return this->ErrorMessage; }
+  /// What the last Connect/Import skipped (Slicer node types LapNav does not use).
+  const std::vector<std::string>& GetLoadWarnings() const { return this->LoadWarnings; }
+
+  /// Called by vtkMRMLNode::SetID so that lookups and references follow.
+  void NodeIDChanged(vtkMRMLNode* node, const std::string& oldID);
 
 protected:
   vtkMRMLScene();
@@ -121,6 +126,7 @@ protected:
   std::string URL;
   std::string RootDirectory;
   std::string ErrorMessage;
+  std::vector<std::string> LoadWarnings;
 };
 
 #endif

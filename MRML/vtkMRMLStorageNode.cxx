@@ -6,11 +6,54 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 
 namespace fs = std::filesystem;
+
+namespace
+{
+// Slicer writes data file names URL-encoded in scene files (space as %20 ...).
+std::string URLEncode(const std::string& s)
+{
+  std::string out;
+  for (unsigned char c : s)
+  {
+    if (c == '%' || c == ' ' || c == '\'' || c == '"' || c == '<' || c == '>' || c < 0x20)
+    {
+      char buf[4];
+      std::snprintf(buf, sizeof(buf), "%%%02X", c);
+      out += buf;
+    }
+    else
+    {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+std::string URLDecode(const std::string& s)
+{
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i)
+  {
+    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+      std::isxdigit(static_cast<unsigned char>(s[i + 2])))
+    {
+      out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    }
+    else
+    {
+      out += s[i];
+    }
+  }
+  return out;
+}
+} // namespace
 
 void vtkMRMLStorageNode::SetFileName(const std::string& fileName)
 {
@@ -207,7 +250,7 @@ void vtkMRMLStorageNode::ReadXMLAttributes(const char** atts)
   {
     if (!std::strcmp(a[0], "fileName"))
     {
-      this->FileName = a[1];
+      this->FileName = URLDecode(a[1]);
     }
   }
   this->EndModify(wasModifying);
@@ -216,7 +259,7 @@ void vtkMRMLStorageNode::ReadXMLAttributes(const char** atts)
 void vtkMRMLStorageNode::WriteXML(ostream& of, int indent)
 {
   this->Superclass::WriteXML(of, indent);
-  mrmlxml::WriteAttribute(of, indent, "fileName", this->FileName);
+  mrmlxml::WriteAttribute(of, indent, "fileName", URLEncode(this->FileName));
 }
 
 void vtkMRMLStorageNode::Copy(vtkMRMLNode* node)

@@ -4,6 +4,8 @@
 #include "vtkMRMLTransformNode.h"
 
 #include <vtkGeneralTransform.h>
+#include <vtkMatrix4x4.h>
+#include <vtkTransform.h>
 
 #include <set>
 
@@ -58,14 +60,25 @@ bool vtkMRMLTransformableNode::HardenTransform()
                                       << "' cannot take a non-linear transform");
     return false;
   }
-  vtkNew<vtkGeneralTransform> toWorld;
-  this->GetTransformToWorld(toWorld);
-  this->ApplyTransform(toWorld);
+  if (parent->IsTransformToWorldLinear())
+  {
+    vtkNew<vtkMatrix4x4> matrix;
+    parent->GetMatrixTransformToWorld(matrix);
+    vtkNew<vtkTransform> linear;
+    linear->SetMatrix(matrix);
+    this->ApplyTransform(linear);
+  }
+  else
+  {
+    vtkNew<vtkGeneralTransform> toWorld;
+    this->GetParentTransformToWorld(toWorld);
+    this->ApplyTransform(toWorld);
+  }
   this->SetAndObserveTransformNodeID("");
   return true;
 }
 
-void vtkMRMLTransformableNode::GetTransformToWorld(vtkGeneralTransform* transform) const
+void vtkMRMLTransformableNode::GetParentTransformToWorld(vtkGeneralTransform* transform) const
 {
   transform->Identity();
   transform->PostMultiply();

@@ -1,6 +1,6 @@
 // vtkMRMLTransformableNode: a node placed in the transform hierarchy through
 // its "transform" reference (Slicer's transformNodeRef). Its data are in the
-// parent transform's coordinates; GetTransformToWorld maps them to RAS.
+// parent transform's coordinates; GetParentTransformToWorld maps them to RAS.
 #ifndef vtkMRMLTransformableNode_h
 #define vtkMRMLTransformableNode_h
 
@@ -32,12 +32,14 @@ public:
   /// Transforms the node's own data (points, geometry) in place.
   virtual void ApplyTransform(vtkAbstractTransform* transform);
   /// Applies the transform to world to the data and takes the node out of the
-  /// hierarchy, as Slicer's "Harden transform". False (data unchanged) when the
-  /// chain is non-linear and this node cannot take that.
+  /// hierarchy, as Slicer's "Harden transform". ApplyTransform receives a
+  /// vtkLinearTransform when the chain is linear. False (data unchanged) when
+  /// the chain is non-linear and this node cannot take that.
   virtual bool HardenTransform();
 
-  /// Maps this node's data coordinates to world (RAS) through all parents.
-  void GetTransformToWorld(vtkGeneralTransform* transform) const;
+  /// Maps this node's data coordinates to world (RAS) through all parents
+  /// (for a transform node: the chain above it, without its own transform).
+  void GetParentTransformToWorld(vtkGeneralTransform* transform) const;
 
   void UpdateScene(vtkMRMLScene* scene) override;
 

@@ -3,6 +3,8 @@
 #include <vtkMatrix4x4.h>
 
 #include <cctype>
+#include <charconv>
+#include <system_error>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -109,17 +111,40 @@ std::vector<double> ParseDoubles(const char* name, const char* value, int expect
     {
       break;
     }
-    char* end = nullptr;
-    errno = 0;
-    double d = std::strtod(p, &end);
-    if (end == p)
+    // from_chars ignores the C locale, which a GUI may have set to a decimal comma.
+    const char* stop = p;
+    while (*stop && *stop != ' ' && *stop != '\t' && *stop != '\n' && *stop != '\r' && *stop != ',')
     {
+      ++stop;
+    }
+    const char* start = (*p == '+') ? p + 1 : p;
+    double d = 0;
+    auto result = std::from_chars(start, stop, d);
+    if (result.ec == std::errc::invalid_argument || result.ptr != stop)
+    {
+      std::string token(p, stop);
+      if (token == "nan" || token == "-nan" || token == "inf" || token == "-inf" || token == "NaN" || token == "Inf")
+      {
+        Fail(name, value, "number is not finite");
+      }
       Fail(name, value, "not a number");
     }
-    if (!std::isfinite(d) || errno == ERANGE)
+    if (result.ec == std::errc::result_out_of_range)
+    {
+      // Underflow below the smallest denormal reads as zero; overflow is refused.
+      std::string token(p, stop);
+      bool underflow = token.find("e-") != std::string::npos || token.find("E-") != std::string::npos;
+      if (!underflow)
+      {
+        Fail(name, value, "number is not finite");
+      }
+      d = 0.0;
+    }
+    if (!std::isfinite(d))
     {
       Fail(name, value, "number is not finite");
     }
+    const char* end = stop;
     out.push_back(d);
     p = end;
     if (expectedCount >= 0 && static_cast<int>(out.size()) > expectedCount)
@@ -191,16 +216,10 @@ void ParseMatrix(const char* name, const char* value, vtkMatrix4x4* matrix)
 
 std::string FormatDouble(double v)
 {
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  // Prefer the shorter %.15g form when it reads back to the same value.
-  char shortBuf[32];
-  std::snprintf(shortBuf, sizeof(shortBuf), "%.15g", v);
-  if (std::strtod(shortBuf, nullptr) == v)
-  {
-    return shortBuf;
-  }
-  return buf;
+  // The shortest text that reads back to the same double, locale independent.
+  char buf[64];
+  auto result = std::to_chars(buf, buf + sizeof(buf), v);
+  return std::string(buf, result.ptr);
 }
 
 std::string FormatDoubles(const double* v, int n)

@@ -1,0 +1,161 @@
+#include "lapnavSceneIO.h"
+
+#include "lapnavCLI.h"
+
+#include "vtkMRMLScene.h"
+#include "vtkMRMLStorableNode.h"
+#include "vtkMRMLStorageNode.h"
+
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+namespace lapnav
+{
+namespace cli
+{
+namespace
+{
+template <class T>
+vtkSmartPointer<T> Create(const std::string& className)
+{
+  vtkSmartPointer<vtkMRMLNode> node;
+  node.TakeReference(vtkMRMLScene::CreateNodeByClassStatic(className));
+  return vtkSmartPointer<T>(T::SafeDownCast(node));
+}
+
+std::vector<vtkSmartPointer<vtkMRMLStorageNode>> AllStorageNodes()
+{
+  std::vector<vtkSmartPointer<vtkMRMLStorageNode>> out;
+  for (const std::string& c : vtkMRMLScene::GetRegisteredNodeClassNames())
+  {
+    if (auto s = Create<vtkMRMLStorageNode>(c))
+    {
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
+std::vector<vtkSmartPointer<vtkMRMLStorableNode>> AllStorableNodes()
+{
+  std::vector<vtkSmartPointer<vtkMRMLStorableNode>> out;
+  for (const std::string& c : vtkMRMLScene::GetRegisteredNodeClassNames())
+  {
+    if (auto n = Create<vtkMRMLStorableNode>(c))
+    {
+      out.push_back(n);
+    }
+  }
+  return out;
+}
+
+std::string Join(const std::vector<std::string>& v, const std::string& sep)
+{
+  std::string out;
+  for (size_t i = 0; i < v.size(); ++i)
+  {
+    out += (i ? sep : "") + v[i];
+  }
+  return out;
+}
+} // namespace
+
+vtkSmartPointer<vtkMRMLStorableNode> ReadDataFile(const std::string& path, const std::string& preferredNodeClass)
+{
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+  {
+    throw Failure("'" + path + "': file does not exist");
+  }
+  std::vector<std::string> complaints;
+  // Each node class paired with each storage class that reads this file: the
+  // first pair that succeeds wins (registry order, so the result is stable).
+  for (auto& node : AllStorableNodes())
+  {
+    if (!preferredNodeClass.empty() && !node->IsA(preferredNodeClass.c_str()))
+    {
+      continue;
+    }
+    if (node->GetDefaultStorageNodeClassName().empty())
+    {
+      continue;
+    }
+    // The node's own default storage class first, then any other that accepts it.
+    std::vector<vtkSmartPointer<vtkMRMLStorageNode>> storages;
+    if (auto d = Create<vtkMRMLStorageNode>(node->GetDefaultStorageNodeClassName()))
+    {
+      storages.push_back(d);
+    }
+    for (auto& s : AllStorageNodes())
+    {
+      if (s->GetClassName() != node->GetDefaultStorageNodeClassName())
+      {
+        storages.push_back(s);
+      }
+    }
+    for (auto& storage : storages)
+    {
+      if (!storage->CanReadInReferenceNode(node) || !storage->SupportsReadingFile(path))
+      {
+        continue;
+      }
+      if (storage->ReadDataFromPath(node, path))
+      {
+        std::string name = std::filesystem::path(path).filename().string();
+        std::string ext = vtkMRMLStorageNode::GetLowercaseExtension(path);
+        node->SetName(name.substr(0, name.size() - ext.size()).c_str());
+        return node;
+      }
+      complaints.push_back(std::string(storage->GetClassName()) + ": " + storage->GetErrorMessage());
+      break; // the same storage class would say the same for other node classes
+    }
+  }
+  if (complaints.empty())
+  {
+    throw Failure("'" + path + "': no storage node reads files of type '" +
+      vtkMRMLStorageNode::GetLowercaseExtension(path) + "'");
+  }
+  throw Failure(Join(complaints, "; "));
+}
+
+void WriteDataFile(vtkMRMLStorableNode* node, const std::string& path)
+{
+  std::vector<vtkSmartPointer<vtkMRMLStorageNode>> storages;
+  if (auto d = Create<vtkMRMLStorageNode>(node->GetDefaultStorageNodeClassName()))
+  {
+    storages.push_back(d);
+  }
+  for (auto& s : AllStorageNodes())
+  {
+    storages.push_back(s);
+  }
+  for (auto& storage : storages)
+  {
+    if (!storage->CanReadInReferenceNode(node) || !storage->SupportsWritingFile(path))
+    {
+      continue;
+    }
+    storage->SetFileName(path);
+    if (!storage->WriteData(node))
+    {
+      throw Failure(storage->GetErrorMessage());
+    }
+    return;
+  }
+  throw Failure("'" + path + "': no storage node writes a " + node->GetNodeTagName() + " as '" +
+    vtkMRMLStorageNode::GetLowercaseExtension(path) + "'");
+}
+
+std::string SupportedFormatsText()
+{
+  std::ostringstream s;
+  for (auto& storage : AllStorageNodes())
+  {
+    s << "  " << storage->GetNodeTagName() << ": read " << Join(storage->GetSupportedReadFileExtensions(), " ")
+      << "; write " << Join(storage->GetSupportedWriteFileExtensions(), " ") << "\n";
+  }
+  return s.str();
+}
+} // namespace cli
+} // namespace lapnav
