@@ -32,5 +32,7 @@ include(cmake/LapNavDependencies.cmake)
 include(cmake/LapNavTesting.cmake)
 
 add_subdirectory(MRML)
+add_subdirectory(Logic)
+add_subdirectory(Modules)
 add_subdirectory(Applications)
 add_subdirectory(Testing)

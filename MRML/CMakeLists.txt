@@ -4,7 +4,7 @@ file(GLOB LAPNAV_MRML_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cx
 find_package(EXPAT REQUIRED)
 
 set(LAPNAV_MRML_LINK
-  ${VTK_LIBRARIES} ${ITK_LIBRARIES} EXPAT::EXPAT Eigen3::Eigen nlohmann_json::nlohmann_json)
+  ${VTK_LIBRARIES} ${ITK_LIBRARIES} EXPAT::EXPAT PkgConfig::LIBZIP Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 add_library(LapNavMRML STATIC ${LAPNAV_MRML_SOURCES})
 target_include_directories(LapNavMRML PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

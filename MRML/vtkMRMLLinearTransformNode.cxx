@@ -2,11 +2,15 @@
 
 #include "vtkMRMLXMLHelpers.h"
 
+#include <iomanip>
+#include <sstream>
 #include <vtkLinearTransform.h>
 #include <vtkMatrix4x4.h>
 #include <vtkObjectFactory.h>
 #include <vtkTransform.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -71,17 +75,18 @@ void vtkMRMLLinearTransformNode::GetMatrixTransformFromParent(vtkMatrix4x4* matr
   vtkMatrix4x4::Invert(this->Matrix, matrix);
 }
 
-void vtkMRMLLinearTransformNode::ApplyTransform(vtkAbstractTransform* transform)
+bool vtkMRMLLinearTransformNode::ApplyTransform(vtkAbstractTransform* transform)
 {
   auto* linear = vtkLinearTransform::SafeDownCast(transform);
   if (!linear)
   {
     vtkErrorMacro("ApplyTransform: a linear transform node cannot take a non-linear transform");
-    return;
+    return false;
   }
   vtkNew<vtkMatrix4x4> result;
   vtkMatrix4x4::Multiply4x4(linear->GetMatrix(), this->Matrix, result);
   this->SetMatrixTransformToParent(result);
+  return true;
 }
 
 void vtkMRMLLinearTransformNode::ReadXMLAttributes(const char** atts)
@@ -143,4 +148,18 @@ void vtkMRMLLinearTransformNode::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
   os << indent << "MatrixTransformToParent: " << mrmlxml::FormatMatrix(this->Matrix) << "\n";
+}
+
+std::string vtkMRMLLinearTransformNode::GetContentSummary()
+{
+  // Rotation angle from the trace of the upper 3x3 (exact for rigid matrices).
+  double trace = this->Matrix->GetElement(0, 0) + this->Matrix->GetElement(1, 1) + this->Matrix->GetElement(2, 2);
+  double c = std::max(-1.0, std::min(1.0, (trace - 1.0) / 2.0));
+  double angle = std::acos(c) * 180.0 / 3.14159265358979323846;
+  double t = std::sqrt(this->Matrix->GetElement(0, 3) * this->Matrix->GetElement(0, 3) +
+    this->Matrix->GetElement(1, 3) * this->Matrix->GetElement(1, 3) +
+    this->Matrix->GetElement(2, 3) * this->Matrix->GetElement(2, 3));
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << "rotation " << angle << " deg, translation " << t << " mm";
+  return s.str();
 }

@@ -36,9 +36,11 @@ public:
 
   /// Hardening a linear transform below this one pre-multiplies it.
   bool CanApplyNonLinearTransforms() const override { return false; }
-  void ApplyTransform(vtkAbstractTransform* transform) override;
+  bool ApplyTransform(vtkAbstractTransform* transform) override;
 
   std::string GetDefaultStorageNodeClassName() const override { return "vtkMRMLTransformStorageNode"; }
+  /// "rotation 21.3 deg, translation 32.0 mm".
+  std::string GetContentSummary() override;
 
 protected:
   vtkMRMLLinearTransformNode();

@@ -510,6 +510,17 @@ void vtkMRMLScene::ReadSceneFile(const std::string& fileName)
           node->RemoveNodeReferenceID(role, refID);
           continue;
         }
+        // Slicer does not write its built-in nodes (colour tables, views) into
+        // scene files; references to them may dangle. Only references that
+        // change geometry or data must resolve.
+        if (role != vtkMRMLTransformableNode::TransformReferenceRole() && role != vtkMRMLStorableNode::StorageReferenceRole() &&
+          role != "display")
+        {
+          this->LoadWarnings.push_back(fileName + ":" + std::to_string(lineOf[node]) + ": " + NodeLabel(node) +
+            ": dropped reference '" + role + "' to \"" + refID + "\", which is not in the file");
+          node->RemoveNodeReferenceID(role, refID);
+          continue;
+        }
         ThrowAt(fileName, lineOf[node], NodeLabel(node) + ": reference '" + role + "' names \"" + refID +
             "\", which is not in the scene");
       }

@@ -230,7 +230,7 @@ std::string vtkMRMLStorageNode::MatchExtension(const std::string& path, const st
 
 std::string vtkMRMLStorageNode::GetLowercaseExtension(const std::string& path)
 {
-  static const std::vector<std::string> compound = { ".nii.gz", ".mrk.json", ".seg.nrrd", ".igs.mha", ".igs.nrrd",
+  static const std::vector<std::string> compound = { ".nii.gz", ".mrk.json", ".seg.nrrd", ".seg.nhdr", ".igs.mha", ".igs.nrrd",
     ".tar.gz" };
   std::string m = MatchExtension(path, compound);
   if (!m.empty())

@@ -42,9 +42,10 @@ bool vtkMRMLTransformableNode::SetAndObserveTransformNodeID(const std::string& t
   return true;
 }
 
-void vtkMRMLTransformableNode::ApplyTransform(vtkAbstractTransform*)
+bool vtkMRMLTransformableNode::ApplyTransform(vtkAbstractTransform*)
 {
   vtkErrorMacro(<< this->GetClassName() << " has no data to transform");
+  return false;
 }
 
 bool vtkMRMLTransformableNode::HardenTransform()
@@ -66,13 +67,19 @@ bool vtkMRMLTransformableNode::HardenTransform()
     parent->GetMatrixTransformToWorld(matrix);
     vtkNew<vtkTransform> linear;
     linear->SetMatrix(matrix);
-    this->ApplyTransform(linear);
+    if (!this->ApplyTransform(linear))
+    {
+      return false; // the node said why; it stays under its parent, unmoved
+    }
   }
   else
   {
     vtkNew<vtkGeneralTransform> toWorld;
     this->GetParentTransformToWorld(toWorld);
-    this->ApplyTransform(toWorld);
+    if (!this->ApplyTransform(toWorld))
+    {
+      return false;
+    }
   }
   this->SetAndObserveTransformNodeID("");
   return true;

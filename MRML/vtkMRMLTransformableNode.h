@@ -29,8 +29,9 @@ public:
 
   /// Whether ApplyTransform accepts non-linear transforms.
   virtual bool CanApplyNonLinearTransforms() const { return false; }
-  /// Transforms the node's own data (points, geometry) in place.
-  virtual void ApplyTransform(vtkAbstractTransform* transform);
+  /// Transforms the node's own data (points, geometry) in place. False, with
+  /// the data unchanged and a VTK error saying why, when it cannot.
+  virtual bool ApplyTransform(vtkAbstractTransform* transform);
   /// Applies the transform to world to the data and takes the node out of the
   /// hierarchy, as Slicer's "Harden transform". ApplyTransform receives a
   /// vtkLinearTransform when the chain is linear. False (data unchanged) when

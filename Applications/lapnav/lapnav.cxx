@@ -12,7 +12,7 @@ namespace
 std::vector<Command> AllCommands()
 {
   std::vector<Command> all;
-  for (auto group : { SceneCommands(), DemoCommands() })
+  for (auto group : { SceneCommands(), RegisterCommands(), DemoCommands() })
   {
     all.insert(all.end(), group.begin(), group.end());
   }

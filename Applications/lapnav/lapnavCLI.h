@@ -106,6 +106,7 @@ struct Command
 /// Every subcommand; each area adds its own in its lapnav*Commands.cxx.
 std::vector<Command> SceneCommands();
 std::vector<Command> DemoCommands();
+std::vector<Command> RegisterCommands();
 } // namespace cli
 } // namespace lapnav
 

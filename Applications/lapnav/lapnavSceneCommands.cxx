@@ -14,6 +14,7 @@
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <iomanip>
@@ -131,19 +132,40 @@ int SceneInfo(const std::vector<std::string>& argv)
   out.Line("Scene: " + file);
   out.Line("Nodes: " + std::to_string(scene->GetNumberOfNodes()));
   doc["nodes"] = nlohmann::json::array();
+  size_t idWidth = 2;
+  size_t tagWidth = 4;
+  size_t nameWidth = 4;
+  for (int i = 0; i < scene->GetNumberOfNodes(); ++i)
+  {
+    vtkMRMLNode* n = scene->GetNthNode(i);
+    idWidth = std::max(idWidth, std::string(n->GetID()).size());
+    tagWidth = std::max(tagWidth, std::string(n->GetNodeTagName()).size());
+    nameWidth = std::max(nameWidth, NameOf(n).size());
+  }
+  auto row = [&](const std::string& id, const std::string& tag, const std::string& name, const std::string& content) {
+    std::ostringstream line;
+    line << "  " << std::left << std::setw(static_cast<int>(idWidth + 2)) << id << std::setw(static_cast<int>(tagWidth + 2))
+         << tag << std::setw(static_cast<int>(nameWidth + 2)) << name << content;
+    std::string text = line.str();
+    text.erase(text.find_last_not_of(' ') + 1);
+    out.Line(text);
+  };
+  row("ID", "Type", "Name", "Content");
   for (int i = 0; i < scene->GetNumberOfNodes(); ++i)
   {
     vtkMRMLNode* n = scene->GetNthNode(i);
     doc["nodes"].push_back(NodeJson(n));
-    std::ostringstream line;
-    line << "  " << std::left << std::setw(34) << n->GetID() << std::setw(22) << n->GetNodeTagName() << NameOf(n);
-    std::string summary = n->GetContentSummary();
-    if (!summary.empty())
-    {
-      line << "  [" << summary << "]";
-    }
-    out.Line(line.str());
+    row(n->GetID(), n->GetNodeTagName(), NameOf(n), n->GetContentSummary());
   }
+  if (!scene->GetLoadWarnings().empty())
+  {
+    out.Line("Skipped while loading:");
+    for (const std::string& w : scene->GetLoadWarnings())
+    {
+      out.Line("  " + w);
+    }
+  }
+  doc["loadWarnings"] = scene->GetLoadWarnings();
 
   out.Line("Transform hierarchy:");
   out.Line("  World");

@@ -231,7 +231,7 @@ TEST(SceneFile, CoreNodesRoundTrip)
 
   vtkNew<vtkMRMLScene> loaded;
   ASSERT_TRUE(loaded->Connect(file)) << loaded->GetErrorMessage();
-  EXPECT_EQ(loaded->GetNumberOfNodes(), scene->GetNumberOfNodes());
+  EXPECT_EQ(loaded->GetNumberOfNodes(), scene->GetNumberOfNodes()); // storage nodes were added by the save
   auto* lchild = vtkMRMLLinearTransformNode::SafeDownCast(loaded->GetNodeByID(child->GetID()));
   ASSERT_NE(lchild, nullptr);
   EXPECT_STREQ(lchild->GetAttribute("Tracking.Tool"), "Stylus;with:odd%chars");
@@ -243,7 +243,8 @@ TEST(SceneFile, CoreNodesRoundTrip)
   lchild->GetMatrixTransformToWorld(b);
   for (int i = 0; i < 16; ++i)
   {
-    EXPECT_EQ(a->GetData()[i], b->GetData()[i]); // exact: doubles are written in full precision
+    // The matrix goes through the ITK file (inverted there and back, as Slicer stores it).
+    EXPECT_NEAR(a->GetData()[i], b->GetData()[i], 1e-12);
   }
   auto* ldisplay = vtkMRMLModelDisplayNode::SafeDownCast(loaded->GetNodeByID(display->GetID()));
   ASSERT_NE(ldisplay, nullptr);
@@ -320,7 +321,7 @@ TEST(SceneFile, ImportRenamesClashingIDsAndKeepsReferences)
   ASSERT_TRUE(scene->Commit(file)) << scene->GetErrorMessage();
 
   ASSERT_TRUE(scene->Import(file)) << scene->GetErrorMessage();
-  EXPECT_EQ(scene->GetNumberOfNodes(), 4);
+  EXPECT_EQ(scene->GetNodesByClass("vtkMRMLTransformNode").size(), 4u);
   auto children = scene->GetNodesByName("child");
   ASSERT_EQ(children.size(), 2u);
   auto* imported = vtkMRMLLinearTransformNode::SafeDownCast(children[1]);
@@ -354,4 +355,24 @@ TEST(AtomicSave, InterruptedCommitIsRolledForwardOnLoad)
   EXPECT_EQ(mrmltest::ReadFile(b), "new b");
   EXPECT_FALSE(std::filesystem::exists(journal));
   files.Abort(); // nothing left to remove
+}
+
+TEST(SceneFile, SlicerBuiltInReferencesAndGuiNodesAreSkippedWithWarnings)
+{
+  // Slicer writes view state, and references its built-in colour tables
+  // without writing them; such a scene loads, saying what it skipped.
+  mrmltest::TemporaryDirectory dir;
+  std::string file = dir.File("slicer.mrml");
+  mrmltest::WriteFile(file, "<MRML version=\"Slicer5.6.1\">\n"
+                            " <View id=\"vtkMRMLViewNode1\" name=\"View1\"></View>\n"
+                            " <ModelDisplay id=\"d\" references=\"colorNodeID:vtkMRMLColorTableNodeGrey;view:vtkMRMLViewNode1;\"></ModelDisplay>\n"
+                            "</MRML>\n");
+  vtkNew<vtkMRMLScene> scene;
+  ASSERT_TRUE(scene->Connect(file)) << scene->GetErrorMessage();
+  EXPECT_EQ(scene->GetNumberOfNodes(), 1);
+  ASSERT_EQ(scene->GetLoadWarnings().size(), 2u);
+  EXPECT_NE(scene->GetLoadWarnings()[0].find("skipped <View"), std::string::npos) << scene->GetLoadWarnings()[0];
+  EXPECT_NE(scene->GetLoadWarnings()[1].find("dropped reference 'colorNodeID'"), std::string::npos)
+    << scene->GetLoadWarnings()[1];
+  EXPECT_EQ(scene->GetNthNode(0)->GetNodeReferenceID("view"), nullptr);
 }

@@ -1,0 +1,10 @@
+#include "vtkMRMLLabelMapVolumeDisplayNode.h"
+
+#include <vtkObjectFactory.h>
+
+vtkStandardNewMacro(vtkMRMLLabelMapVolumeDisplayNode);
+
+vtkMRMLNode* vtkMRMLLabelMapVolumeDisplayNode::CreateNodeInstance()
+{
+  return vtkMRMLLabelMapVolumeDisplayNode::New();
+}
