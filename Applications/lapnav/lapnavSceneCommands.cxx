@@ -228,7 +228,29 @@ int Convert(const std::vector<std::string>& argv)
   const std::string& in = args.Positionals()[0];
   const std::string& outFile = args.Positionals()[1];
   Output out(args.Flag("json"));
-  vtkSmartPointer<vtkMRMLStorableNode> node = ReadDataFile(in);
+  // Read the input as the first kind of node the output format can hold
+  // (a mesh becomes a point cloud for .xyz), else as whatever reads it.
+  vtkSmartPointer<vtkMRMLStorableNode> node;
+  std::string firstError;
+  for (const std::string& nodeClass : NodeClassesWritingTo(outFile))
+  {
+    try
+    {
+      node = ReadDataFile(in, nodeClass);
+      break;
+    }
+    catch (const Failure& e)
+    {
+      if (firstError.empty())
+      {
+        firstError = e.what();
+      }
+    }
+  }
+  if (!node)
+  {
+    node = ReadDataFile(in);
+  }
   WriteDataFile(node, outFile);
   auto& doc = out.Document();
   doc["input"] = in;

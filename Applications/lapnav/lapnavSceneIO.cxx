@@ -6,7 +6,9 @@
 #include "vtkMRMLStorableNode.h"
 #include "vtkMRMLStorageNode.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -37,6 +39,8 @@ std::vector<vtkSmartPointer<vtkMRMLStorageNode>> AllStorageNodes()
   return out;
 }
 
+// Base classes before their subclasses: a CT file reads as a scalar volume,
+// not a label map, and a mesh as a model, not a point cloud.
 std::vector<vtkSmartPointer<vtkMRMLStorableNode>> AllStorableNodes()
 {
   std::vector<vtkSmartPointer<vtkMRMLStorableNode>> out;
@@ -47,6 +51,18 @@ std::vector<vtkSmartPointer<vtkMRMLStorableNode>> AllStorableNodes()
       out.push_back(n);
     }
   }
+  std::map<vtkMRMLStorableNode*, int> depth;
+  for (auto& n : out)
+  {
+    for (auto& other : out)
+    {
+      depth[n] += other != n && n->IsA(other->GetClassName());
+    }
+  }
+  std::stable_sort(out.begin(), out.end(),
+    [&](const vtkSmartPointer<vtkMRMLStorableNode>& a, const vtkSmartPointer<vtkMRMLStorableNode>& b) {
+      return depth[a] < depth[b];
+    });
   return out;
 }
 
@@ -60,6 +76,8 @@ std::string Join(const std::vector<std::string>& v, const std::string& sep)
   return out;
 }
 } // namespace
+
+size_t WriteMatch(vtkMRMLStorageNode* storage, const std::string& path);
 
 vtkSmartPointer<vtkMRMLStorableNode> ReadDataFile(const std::string& path, const std::string& preferredNodeClass)
 {
@@ -121,6 +139,7 @@ vtkSmartPointer<vtkMRMLStorableNode> ReadDataFile(const std::string& path, const
 
 void WriteDataFile(vtkMRMLStorableNode* node, const std::string& path)
 {
+  // The storage node with the most specific extension, the node's default first among equals.
   std::vector<vtkSmartPointer<vtkMRMLStorageNode>> storages;
   if (auto d = Create<vtkMRMLStorageNode>(node->GetDefaultStorageNodeClassName()))
   {
@@ -130,21 +149,58 @@ void WriteDataFile(vtkMRMLStorableNode* node, const std::string& path)
   {
     storages.push_back(s);
   }
+  vtkMRMLStorageNode* best = nullptr;
   for (auto& storage : storages)
   {
-    if (!storage->CanReadInReferenceNode(node) || !storage->SupportsWritingFile(path))
+    if (storage->CanReadInReferenceNode(node) && WriteMatch(storage, path) > (best ? WriteMatch(best, path) : 0))
     {
-      continue;
+      best = storage;
     }
-    storage->SetFileName(path);
-    if (!storage->WriteData(node))
-    {
-      throw Failure(storage->GetErrorMessage());
-    }
-    return;
   }
-  throw Failure("'" + path + "': no storage node writes a " + node->GetNodeTagName() + " as '" +
-    vtkMRMLStorageNode::GetLowercaseExtension(path) + "'");
+  if (!best)
+  {
+    throw Failure("'" + path + "': no storage node writes a " + node->GetNodeTagName() + " as '" +
+      vtkMRMLStorageNode::GetLowercaseExtension(path) + "'");
+  }
+  best->SetFileName(path);
+  if (!best->WriteData(node))
+  {
+    throw Failure(best->GetErrorMessage());
+  }
+}
+
+// The length of the longest write extension of `storage` that `path` ends with.
+size_t WriteMatch(vtkMRMLStorageNode* storage, const std::string& path)
+{
+  return vtkMRMLStorageNode::MatchExtension(path, storage->GetSupportedWriteFileExtensions()).size();
+}
+
+std::vector<std::string> NodeClassesWritingTo(const std::string& path)
+{
+  // ".seg.nrrd" is a segmentation before it is a ".nrrd" volume.
+  std::vector<std::pair<size_t, std::string>> found;
+  for (auto& node : AllStorableNodes())
+  {
+    size_t best = 0;
+    for (auto& storage : AllStorageNodes())
+    {
+      if (storage->CanReadInReferenceNode(node))
+      {
+        best = std::max(best, WriteMatch(storage, path));
+      }
+    }
+    if (best > 0)
+    {
+      found.emplace_back(best, node->GetClassName());
+    }
+  }
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::string> classes;
+  for (auto& f : found)
+  {
+    classes.push_back(f.second);
+  }
+  return classes;
 }
 
 std::string SupportedFormatsText()

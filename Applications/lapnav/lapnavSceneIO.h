@@ -7,6 +7,7 @@
 #include <vtkSmartPointer.h>
 
 #include <string>
+#include <vector>
 
 class vtkMRMLStorableNode;
 
@@ -21,6 +22,8 @@ vtkSmartPointer<vtkMRMLStorableNode> ReadDataFile(const std::string& path, const
 /// Writes `node` to `path` (atomically) with a storage node that writes
 /// that extension for this node class; throws Failure otherwise.
 void WriteDataFile(vtkMRMLStorableNode* node, const std::string& path);
+/// Node classes (base classes first) that some storage node writes as `path`.
+std::vector<std::string> NodeClassesWritingTo(const std::string& path);
 /// The extensions each storage node reads and writes, one line each.
 std::string SupportedFormatsText();
 } // namespace cli

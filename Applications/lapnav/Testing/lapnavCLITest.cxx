@@ -1,6 +1,7 @@
 // `lapnav` as a user runs it: exit codes, messages, --json documents, and
 // conversions whose coordinates are checked against the input files.
 #include "MRMLTestUtilities.h"
+#include "lapnavTestRunner.h"
 
 #include "vtkMRMLModelNode.h"
 #include "vtkMRMLModelStorageNode.h"
@@ -12,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <fstream>
 #include <set>
@@ -19,42 +21,12 @@
 #include <cstring>
 #include <sys/wait.h>
 
+using lapnavtest::Lapnav;
+using lapnavtest::Q;
+using lapnavtest::RunResult;
+
 namespace
 {
-struct RunResult
-{
-  int ExitCode = -1;
-  std::string Out;
-  std::string Err;
-};
-
-// Runs lapnav with `args` (already shell-quoted where needed).
-RunResult Lapnav(const std::string& args, const mrmltest::TemporaryDirectory& dir)
-{
-  std::string errFile = dir.File("stderr.txt");
-  std::string cmd = std::string("'") + LAPNAV_EXECUTABLE + "' " + args + " 2>'" + errFile + "'";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p)
-  {
-    return r;
-  }
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0)
-  {
-    r.Out.append(buf.data(), n);
-  }
-  int status = pclose(p);
-  r.ExitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.Err = mrmltest::ReadFile(errFile);
-  return r;
-}
-
-std::string Q(const std::string& s)
-{
-  return "'" + s + "'";
-}
 
 vtkSmartPointer<vtkMRMLModelNode> ReadModel(const std::string& path)
 {
@@ -240,4 +212,34 @@ TEST(Demo, SampleSceneRoundTripIsIdenticalAndReopens)
   }
   EXPECT_TRUE(found) << s["hierarchy"].dump(2);
   EXPECT_GE(s["dataFiles"].size(), 7u);
+}
+
+TEST(CLI, ConvertPicksTheNodeTheFormatsMean)
+{
+  LAPNAV_REQUIRE_SHARED_DATA(ct, "totalseg_ct/example_ct.nii.gz");
+  LAPNAV_REQUIRE_SHARED_DATA(kidney, "sksvtk_kidney/kidney.vtk");
+  mrmltest::TemporaryDirectory dir;
+  struct Case
+  {
+    std::string In, Out, ExpectedClass;
+  };
+  const Case cases[] = {
+    { ct, "ct.nrrd", "vtkMRMLScalarVolumeNode" },        // a CT is not a label map
+    { ct, "ct.seg.nrrd", "vtkMRMLSegmentationNode" },    // the longer extension wins
+    { kidney, "kidney.ply", "vtkMRMLModelNode" },        // a mesh stays a model
+    { kidney, "kidney.xyz", "vtkMRMLPointCloudNode" },   // unless the format holds only points
+  };
+  for (const Case& c : cases)
+  {
+    SCOPED_TRACE(c.Out);
+    RunResult r = Lapnav("convert --json " + Q(c.In) + " " + Q(dir.File(c.Out)), dir);
+    ASSERT_EQ(r.ExitCode, 0) << r.Err;
+    nlohmann::json j = nlohmann::json::parse(r.Out);
+    EXPECT_EQ(j["node"]["class"], c.ExpectedClass);
+  }
+  // 8905 lines of coordinates, LPS like the input, after one comment line at most.
+  std::string xyz = mrmltest::ReadFile(dir.File("kidney.xyz"));
+  size_t lines = static_cast<size_t>(std::count(xyz.begin(), xyz.end(), '\n'));
+  EXPECT_GE(lines, 8905u);
+  EXPECT_LE(lines, 8907u);
 }

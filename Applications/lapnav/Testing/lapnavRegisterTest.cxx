@@ -2,6 +2,7 @@
 // from generated files, the written transform read back through the
 // transform storage node, refusals with exit 1 and usage errors with exit 2.
 #include "MRMLTestUtilities.h"
+#include "lapnavTestRunner.h"
 
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLMarkupsFiducialNode.h"
@@ -28,41 +29,12 @@
 #include <sys/wait.h>
 #include <vector>
 
+using lapnavtest::Lapnav;
+using lapnavtest::Q;
+using lapnavtest::RunResult;
+
 namespace
 {
-struct RunResult
-{
-  int ExitCode = -1;
-  std::string Out;
-  std::string Err;
-};
-
-RunResult Lapnav(const std::string& args, const mrmltest::TemporaryDirectory& dir)
-{
-  std::string errFile = dir.File("stderr.txt");
-  std::string cmd = std::string("'") + LAPNAV_EXECUTABLE + "' " + args + " 2>'" + errFile + "'";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p)
-  {
-    return r;
-  }
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0)
-  {
-    r.Out.append(buf.data(), n);
-  }
-  int status = pclose(p);
-  r.ExitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.Err = mrmltest::ReadFile(errFile);
-  return r;
-}
-
-std::string Q(const std::string& s)
-{
-  return "'" + s + "'";
-}
 
 Eigen::Matrix4d Pose(double degrees, const Eigen::Vector3d& axis, const Eigen::Vector3d& translation)
 {
