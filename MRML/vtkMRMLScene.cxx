@@ -775,7 +775,14 @@ bool vtkMRMLScene::CommitMRML(const std::string& fileName)
       continue;
     }
     vtkMRMLStorageNode* storage = storable->GetStorageNode();
-    if (!storage || !storage->CanReadInReferenceNode(storable))
+    // A storage node shared by two nodes (a copied node keeps its source's
+    // references) would write both to one file: the second gets its own.
+    bool shared = false;
+    for (const Planned& p : plan)
+    {
+      shared = shared || p.Storage == storage;
+    }
+    if (!storage || shared || !storage->CanReadInReferenceNode(storable))
     {
       vtkSmartPointer<vtkMRMLStorageNode> created;
       created.TakeReference(storable->CreateDefaultStorageNode());

@@ -308,3 +308,27 @@ TEST(Scene, SetIDKeepsLookupAndReferencesInStep)
   EXPECT_EQ(scene->GetNodeByID(old), nullptr);
   EXPECT_EQ(b->GetParentTransformNode(), a.GetPointer());
 }
+
+TEST(AtomicSave, ACopiedNodeSharingItsSourcesStorageNodeKeepsBothDataSets)
+{
+  RegisterTestClasses();
+  mrmltest::TemporaryDirectory dir;
+  vtkNew<vtkMRMLScene> scene;
+  vtkNew<vtkMRMLTestTextNode> source;
+  source->SetName("source");
+  source->Text = "original";
+  scene->AddNode(source);
+  std::string file = dir.File("scene.mrml");
+  ASSERT_TRUE(scene->Commit(file)) << scene->GetErrorMessage();
+  // Copy keeps the references, the storage node among them.
+  vtkNew<vtkMRMLTestTextNode> copy;
+  copy->Copy(source);
+  copy->SetName("copy");
+  copy->Text = "edited copy";
+  scene->AddNode(copy);
+  ASSERT_STREQ(copy->GetNodeReferenceID("storage"), source->GetNodeReferenceID("storage"));
+  ASSERT_TRUE(scene->Commit(file)) << scene->GetErrorMessage();
+  std::map<std::string, std::string> seen = Snapshot(file);
+  EXPECT_EQ(seen["source"], "original");
+  EXPECT_EQ(seen["copy"], "edited copy");
+}
