@@ -13,7 +13,11 @@ function(lapnav_add_gtest)
   target_compile_definitions(${T_NAME} PRIVATE
     LAPNAV_SHARED_DATA_DIR="${LAPNAV_SHARED_DATA_DIR}"
     LAPNAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" DISCOVERY_TIMEOUT 60)
+  set(_env "")
+  if(LAPNAV_SANITIZE)
+    set(_env ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/Testing/lsan.supp")
+  endif()
+  gtest_discover_tests(${T_NAME} PROPERTIES LABELS "${T_LABELS}" ${_env} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 # The shared data sets live beside the project, never inside it.
