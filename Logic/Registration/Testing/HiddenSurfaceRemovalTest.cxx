@@ -1,6 +1,7 @@
 // Hidden-surface removal against closed forms: the cap of a sphere seen from
 // a point, and the shadow one sphere casts on another.
 #include "HiddenSurfaceRemoval.h"
+#include "RegistrationTestData.h"
 
 #include <gtest/gtest.h>
 
@@ -10,34 +11,13 @@ using namespace lapnav::registration;
 
 namespace
 {
-// UV sphere with outward (counter-clockwise seen from outside) triangles.
+// A sphere on the shared UV parametrisation.
 Surface Sphere(const Eigen::Vector3d& centre, double radius, int rings = 60, int segments = 120)
 {
-  Surface s;
-  s.points.push_back(centre + Eigen::Vector3d(0, 0, radius));
-  for (int i = 1; i < rings; ++i)
-  {
-    const double theta = M_PI * i / rings;
-    for (int j = 0; j < segments; ++j)
-    {
-      const double phi = 2.0 * M_PI * j / segments;
-      s.points.push_back(centre + radius * Eigen::Vector3d(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
-    }
-  }
-  s.points.push_back(centre - Eigen::Vector3d(0, 0, radius));
-  const int south = static_cast<int>(s.points.size()) - 1;
-  auto at = [segments](int ring, int j) { return 1 + (ring - 1) * segments + (j % segments); };
-  for (int j = 0; j < segments; ++j)
-    s.triangles.push_back({ 0, at(1, j), at(1, j + 1) });
-  for (int i = 1; i < rings - 1; ++i)
-    for (int j = 0; j < segments; ++j)
-    {
-      s.triangles.push_back({ at(i, j), at(i + 1, j), at(i + 1, j + 1) });
-      s.triangles.push_back({ at(i, j), at(i + 1, j + 1), at(i, j + 1) });
-    }
-  for (int j = 0; j < segments; ++j)
-    s.triangles.push_back({ south, at(rings - 1, j + 1), at(rings - 1, j) });
-  return s;
+  return regtest::UvSurface(rings, segments, [&](double theta, double phi) {
+    return Eigen::Vector3d(centre + radius * Eigen::Vector3d(std::sin(theta) * std::cos(phi),
+                                              std::sin(theta) * std::sin(phi), std::cos(theta)));
+  });
 }
 
 Eigen::Vector3d Centroid(const Surface& s, size_t triangle)

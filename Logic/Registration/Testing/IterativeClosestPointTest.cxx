@@ -32,36 +32,14 @@ namespace
 // with a known analytic shape, so ICP has a unique answer.
 Surface BumpyBlob(int rings = 40, int segments = 80)
 {
-  Surface s;
   auto radius = [](double theta, double phi) {
     return 40.0 * (1.0 + 0.25 * std::sin(2.0 * theta) * std::cos(3.0 * phi) + 0.15 * std::cos(theta));
   };
-  s.points.push_back(Eigen::Vector3d(0, 0, radius(0, 0)));
-  for (int i = 1; i < rings; ++i)
-  {
-    const double theta = M_PI * i / rings;
-    for (int j = 0; j < segments; ++j)
-    {
-      const double phi = 2.0 * M_PI * j / segments;
-      const double r = radius(theta, phi);
-      s.points.push_back(Eigen::Vector3d(r * std::sin(theta) * std::cos(phi) * 1.4, r * std::sin(theta) * std::sin(phi),
-                                         r * std::cos(theta)));
-    }
-  }
-  s.points.push_back(Eigen::Vector3d(0, 0, -radius(M_PI, 0)));
-  const int south = static_cast<int>(s.points.size()) - 1;
-  auto at = [segments](int ring, int j) { return 1 + (ring - 1) * segments + (j % segments); };
-  for (int j = 0; j < segments; ++j)
-    s.triangles.push_back({ 0, at(1, j), at(1, j + 1) });
-  for (int i = 1; i < rings - 1; ++i)
-    for (int j = 0; j < segments; ++j)
-    {
-      s.triangles.push_back({ at(i, j), at(i + 1, j), at(i + 1, j + 1) });
-      s.triangles.push_back({ at(i, j), at(i + 1, j + 1), at(i, j + 1) });
-    }
-  for (int j = 0; j < segments; ++j)
-    s.triangles.push_back({ south, at(rings - 1, j + 1), at(rings - 1, j) });
-  return s;
+  return regtest::UvSurface(rings, segments, [&](double theta, double phi) {
+    const double r = radius(theta, phi);
+    return Eigen::Vector3d(r * std::sin(theta) * std::cos(phi) * 1.4, r * std::sin(theta) * std::sin(phi),
+      r * std::cos(theta));
+  });
 }
 
 IcpOptions Options(IcpMethod method)

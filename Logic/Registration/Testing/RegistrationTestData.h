@@ -202,6 +202,42 @@ inline double Quantile(std::vector<double> values, double q)
   return values[index];
 }
 
+// A closed UV-parametrised surface with outward (counter-clockwise seen from
+// outside) triangles: `point(theta, phi)` for theta in [0, pi], phi in [0, 2 pi).
+template <class PointFunction>
+Surface UvSurface(int rings, int segments, PointFunction point)
+{
+  Surface s;
+  s.points.push_back(point(0.0, 0.0));
+  for (int i = 1; i < rings; ++i)
+  {
+    for (int j = 0; j < segments; ++j)
+    {
+      s.points.push_back(point(M_PI * i / rings, 2.0 * M_PI * j / segments));
+    }
+  }
+  s.points.push_back(point(M_PI, 0.0));
+  const int south = static_cast<int>(s.points.size()) - 1;
+  auto at = [segments](int ring, int j) { return 1 + (ring - 1) * segments + (j % segments); };
+  for (int j = 0; j < segments; ++j)
+  {
+    s.triangles.push_back({ 0, at(1, j), at(1, j + 1) });
+  }
+  for (int i = 1; i < rings - 1; ++i)
+  {
+    for (int j = 0; j < segments; ++j)
+    {
+      s.triangles.push_back({ at(i, j), at(i + 1, j), at(i + 1, j + 1) });
+      s.triangles.push_back({ at(i, j), at(i + 1, j + 1), at(i, j + 1) });
+    }
+  }
+  for (int j = 0; j < segments; ++j)
+  {
+    s.triangles.push_back({ south, at(rings - 1, j + 1), at(rings - 1, j) });
+  }
+  return s;
+}
+
 } // namespace regtest
 
 #endif
