@@ -1,2 +1,6 @@
 # Loadable modules: each module's logic (no Qt), as Slicer's Modules/Loadable.
-add_subdirectory(Registration)
+foreach(module Segmentation Registration Tracking Calibration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()

@@ -9,16 +9,6 @@ using namespace lapnav::cli;
 
 namespace
 {
-std::vector<Command> AllCommands()
-{
-  std::vector<Command> all;
-  for (auto group : { SceneCommands(), RegisterCommands(), DemoCommands() })
-  {
-    all.insert(all.end(), group.begin(), group.end());
-  }
-  return all;
-}
-
 void PrintHelp(const std::vector<Command>& commands)
 {
   std::cout << "lapnav " << LAPNAV_VERSION
@@ -64,7 +54,7 @@ const Command* FindCommand(const std::vector<Command>& commands, const std::vect
 int main(int argc, char** argv)
 {
   std::vector<std::string> args(argv + 1, argv + argc);
-  std::vector<Command> commands = AllCommands();
+  std::vector<Command> commands = RegisteredCommands();
   if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help")
   {
     PrintHelp(commands);

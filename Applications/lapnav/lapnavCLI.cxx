@@ -1,5 +1,7 @@
 #include "lapnavCLI.h"
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -180,6 +182,32 @@ void Progress::Done()
     std::fprintf(stderr, "\n");
   }
   this->Finished = true;
+}
+namespace
+{
+std::vector<std::vector<Command> (*)()>& CommandGroups()
+{
+  // A function-local registry: command files are initialised in any order.
+  static std::vector<std::vector<Command> (*)()> groups;
+  return groups;
+}
+} // namespace
+
+CommandGroupRegistration::CommandGroupRegistration(std::vector<Command> (*group)())
+{
+  CommandGroups().push_back(group);
+}
+
+std::vector<Command> RegisteredCommands()
+{
+  std::vector<Command> all;
+  for (auto group : CommandGroups())
+  {
+    std::vector<Command> commands = group();
+    all.insert(all.end(), commands.begin(), commands.end());
+  }
+  std::sort(all.begin(), all.end(), [](const Command& a, const Command& b) { return a.Name < b.Name; });
+  return all;
 }
 } // namespace cli
 } // namespace lapnav

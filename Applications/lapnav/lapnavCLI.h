@@ -103,11 +103,20 @@ struct Command
   std::function<int(const std::vector<std::string>& args)> Run;
 };
 
-/// Every subcommand; each area adds its own in its lapnav*Commands.cxx.
-std::vector<Command> SceneCommands();
-std::vector<Command> DemoCommands();
-std::vector<Command> RegisterCommands();
+/// Each area's lapnav<Area>Commands.cxx registers its group of commands at
+/// static-initialisation time, so that a new area never edits lapnav.cxx.
+struct CommandGroupRegistration
+{
+  explicit CommandGroupRegistration(std::vector<Command> (*group)());
+};
+/// Every registered subcommand, sorted by name.
+std::vector<Command> RegisteredCommands();
 } // namespace cli
 } // namespace lapnav
+
+/// In a lapnav<Area>Commands.cxx, after defining `std::vector<Command> Fn()`:
+/// LAPNAV_REGISTER_COMMANDS(Fn);
+#define LAPNAV_REGISTER_COMMANDS(fn)                                                                                   \
+  static const ::lapnav::cli::CommandGroupRegistration lapnavCommandGroup_##fn(&fn)
 
 #endif

@@ -313,7 +313,7 @@ int Demo(const std::vector<std::string>& argv)
 }
 } // namespace
 
-std::vector<Command> DemoCommands()
+static std::vector<Command> DemoCommands()
 {
   return {
     { "demo", "run the pipeline on the bundled sample case (no hardware needed)",
@@ -326,5 +326,6 @@ std::vector<Command> DemoCommands()
       Demo },
   };
 }
+LAPNAV_REGISTER_COMMANDS(DemoCommands);
 } // namespace cli
 } // namespace lapnav

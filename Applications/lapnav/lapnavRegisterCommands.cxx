@@ -333,7 +333,7 @@ int RegisterIcpCommand(const std::vector<std::string>& argv)
 }
 } // namespace
 
-std::vector<Command> RegisterCommands()
+static std::vector<Command> RegisterCommands()
 {
   return {
     { "register paired", "rigid (or similarity) registration of two corresponding markups lists",
@@ -363,5 +363,6 @@ std::vector<Command> RegisterCommands()
       RegisterIcpCommand },
   };
 }
+LAPNAV_REGISTER_COMMANDS(RegisterCommands);
 } // namespace cli
 } // namespace lapnav

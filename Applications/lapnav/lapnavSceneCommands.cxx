@@ -264,7 +264,7 @@ int Convert(const std::vector<std::string>& argv)
 }
 } // namespace
 
-std::vector<Command> SceneCommands()
+static std::vector<Command> SceneCommands()
 {
   return {
     { "scene info", "list a scene's nodes, transform hierarchy, references and data files",
@@ -282,5 +282,6 @@ std::vector<Command> SceneCommands()
       Convert },
   };
 }
+LAPNAV_REGISTER_COMMANDS(SceneCommands);
 } // namespace cli
 } // namespace lapnav
