@@ -3,7 +3,7 @@
 // interval of a mean paired difference.
 // References: Student's t (Abramowitz & Stegun 26.7, via the regularised
 // incomplete beta function, Numerical Recipes 3rd ed. 6.4); Wilcoxon (1945),
-// exact null distribution for n <= 50 without ties, else the normal
+// exact null distribution for n < 50 without ties (as R), else the normal
 // approximation with tie and continuity corrections (Lehmann, Nonparametrics, 1975).
 #ifndef lapnav_metrics_Statistics_h
 #define lapnav_metrics_Statistics_h

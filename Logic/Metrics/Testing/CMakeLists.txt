@@ -1,0 +1,1 @@
+lapnav_add_gtest(NAME LapNavMetricsTests SOURCES StatisticsTest.cxx RegistrationErrorsTest.cxx LIBRARIES LapNavMetrics)
