@@ -24,6 +24,10 @@ struct PlusSequence
   std::map<std::string, std::vector<ToolPose>> Transforms;
   /// Header fields that are not per-frame (ObjectType, DimSize, ...).
   std::map<std::string, std::string> Header;
+  /// Other per-frame fields (ImageStatus, FrameNumber, UnfilteredTimestamp, ...)
+  /// by name, one value per frame ("" where a frame lacks it); kept so a
+  /// read-write round trip loses nothing.
+  std::map<std::string, std::vector<std::string>> FrameFields;
 
   std::size_t FrameCount() const { return this->Timestamps.size(); }
 };
@@ -34,7 +38,10 @@ struct PlusSequence
 PlusSequence ReadPlusSequence(const std::string& path);
 
 /// Writes a tracking-only sequence PLUS and Slicer's Sequences module read
-/// (.igs.mha); atomic (temporary file, then rename).
+/// (.igs.mha); atomic (temporary file, then rename). Numbers are written in
+/// their shortest exact form, so reading the file back gives identical doubles.
+/// Throws std::invalid_argument for mismatched lengths, non-finite values or a
+/// .nrrd path (only MetaImage is written).
 void WritePlusSequence(const PlusSequence& sequence, const std::string& path);
 } // namespace tracking
 } // namespace lapnav
