@@ -3,8 +3,24 @@
 // the kidney and tumour models, landmarks, the model's vertices as the moving
 // point cloud, a linear and a B-spline transform in a hierarchy), saves it as
 // a scene folder and as a .mrb bundle, reloads both and checks that every
-// node came back identical. Later issues extend it to the OR workflow.
+// node came back identical. Then the OR workflow: the left kidney's model
+// from the CT's label map, its pole targets, and a simulated OR session
+// (primary registration, fiducial storage, secondary registration) played
+// through the Registration module's workflow logic into the same scene,
+// with a report (HTML, TRE per target, a 3-D picture).
 #include "lapnavCLI.h"
+#include "lapnavWorkflowSession.h"
+
+#include "vtkSlicerRegistrationWorkflowLogic.h"
+#if __has_include("vtkSlicerSegmentationLogic.h")
+#include "vtkSlicerSegmentationLogic.h"
+#define LAPNAV_DEMO_HAS_SEGMENTATION_LOGIC 1
+#endif
+
+#include "OffScreenPicture.h"
+#include "RegistrationTypes.h"
+#include "ReportPictures.h"
+#include "Statistics.h"
 
 #include "vtkMRMLBSplineTransformNode.h"
 #include "vtkMRMLDisplayNode.h"
@@ -16,6 +32,7 @@
 #include "vtkMRMLScalarVolumeNode.h"
 #include "vtkMRMLScene.h"
 #include "vtkMRMLSceneComparison.h"
+#include "vtkMRMLScriptedModuleNode.h"
 #include "vtkMRMLSegmentationNode.h"
 #include "vtkMRMLStorageNode.h"
 #include "vtkMRMLVolumeArchetypeStorageNode.h"
@@ -226,6 +243,48 @@ int Demo(const std::vector<std::string>& argv)
   cloud->SetPoints(kidney->GetPolyData()->GetPoints());
   cloud->SetNodeReferenceID("sourceModel", kidney->GetID());
 
+  // The OR workflow on the CT's own kidney: its model from the label map,
+  // the pole targets, and one simulated OR session.
+  progress.Update(0.40, "kidney from the CT");
+  vtkMRMLModelNode* orKidney = nullptr;
+  std::string orKidneySource;
+#ifdef LAPNAV_DEMO_HAS_SEGMENTATION_LOGIC
+  {
+    vtkNew<vtkSlicerSegmentationLogic> segmentationLogic;
+    segmentationLogic->SetMRMLScene(scene);
+    std::string leftKidney;
+    for (const std::string& id : segmentation->GetSegmentIDs())
+    {
+      if (segmentation->GetSegment(id)->Name == "kidney_left")
+      {
+        leftKidney = id;
+      }
+    }
+    if (!leftKidney.empty())
+    {
+      orKidney = segmentationLogic->ExportSegmentsToModels(segmentation, {}, { leftKidney }).at(0);
+      orKidney->SetName("kidney_left (CT)");
+      orKidneySource = "the CT's kidney_left segment (closed surface)";
+    }
+  }
+#endif
+  if (!orKidney)
+  {
+    // Without the segmentation module: the sample kidney model stands in.
+    orKidney = AddNode<vtkMRMLModelNode>(scene, "kidney (OR)");
+    vtkNew<vtkPolyData> copy;
+    copy->DeepCopy(kidney->GetPolyData());
+    orKidney->SetAndObservePolyData(copy);
+    Colour(orKidney, 0.85, 0.45, 0.35, 0.8);
+    orKidneySource = "the sample kidney model";
+  }
+  progress.Update(0.45, "OR session");
+  const StudyCase study = PrepareStudyCase(orKidney->GetPolyData(), nullptr);
+  lapnav::simulation::SessionOptions sessionOptions;
+  sessionOptions.Seed = 1;
+  vtkNew<vtkSlicerRegistrationWorkflowLogic> workflow;
+  const ParticipantResult session = RunParticipant(scene, orKidney, study, sessionOptions, 1, workflow);
+
   progress.Update(0.50, "saving");
   fs::create_directories(outDir);
   std::string sceneFile = (outDir / "scene.mrml").string();
@@ -282,7 +341,7 @@ int Demo(const std::vector<std::string>& argv)
       continue;
     }
     std::ostringstream line;
-    line << "  " << std::left << std::setw(18) << n->GetName() << std::setw(18) << n->GetNodeTagName() << summary;
+    line << "  " << std::left << std::setw(23) << n->GetName() << std::setw(18) << n->GetNodeTagName() << summary;
     out.Line(line.str());
     doc["nodes"].push_back({ { "name", n->GetName() }, { "tag", n->GetNodeTagName() }, { "content", summary } });
   }
@@ -303,6 +362,138 @@ int Demo(const std::vector<std::string>& argv)
   };
   describe("folder", folderReport);
   describe("bundle", bundleReport);
+  // The OR session's summary and report.
+  auto meanMax = [](const std::vector<double>& v) {
+    lapnav::metrics::Summary s = lapnav::metrics::Summarize(v);
+    return "mean " + Fixed(s.Mean, 2) + " mm, max " + Fixed(s.Maximum, 2) + " mm";
+  };
+  std::vector<double> increase;
+  for (size_t i = 0; i < session.TreSecondary.size(); ++i)
+  {
+    increase.push_back(session.TreSecondary[i] - session.TrePrimary[i]);
+  }
+  out.Line("Simulated OR session (seed 1) on " + orKidneySource + ", " + std::to_string(study.Targets.size()) +
+    " pole targets:");
+  out.Line("  1-2 landmarks:  4 acquired in " + Fixed(session.TctLandmarks, 0) + " s; initial alignment FRE " +
+    Fixed(session.FreInitial, 2) + " mm; TRE " + meanMax(session.TreInitial));
+  out.Line("  3   surface:    " + std::to_string(session.SurfacePoints) + " points in " + Fixed(session.TctSurface, 0) +
+    " s; primary (ICP) RMS " + Fixed(session.IcpRms, 2) + " mm; TRE " + meanMax(session.TrePrimary));
+  out.Line("  4   fiducials:  4 recorded in " + Fixed(session.TctFiducials, 0) +
+    " s and stored in model coordinates");
+  out.Line("  5   secondary:  re-acquired in " + Fixed(session.TctSecondary, 0) + " s; FRE " +
+    Fixed(session.FreSecondary, 2) + " mm; TRE " + meanMax(session.TreSecondary));
+  out.Line("  TRE increase primary -> secondary: " + Fixed(lapnav::metrics::Mean(increase), 2) +
+    " mm (Fitzpatrick predicts an RMS secondary error of " + Fixed(session.MeanPredicted, 2) +
+    " mm from fiducial noise alone)");
+  doc["session"] = { { "model", orKidneySource }, { "targets", study.TargetLabels },
+    { "tre", { { "initialAlignment", session.TreInitial }, { "primary", session.TrePrimary },
+               { "secondary", session.TreSecondary } } },
+    { "predictedSecondaryRms", session.MeanPredicted }, { "fre", { { "initialAlignment", session.FreInitial },
+                                                                  { "secondary", session.FreSecondary } } },
+    { "icpRms", session.IcpRms }, { "surfacePoints", session.SurfacePoints },
+    { "tctSeconds", { { "landmarks", session.TctLandmarks }, { "surface", session.TctSurface },
+                      { "fiducials", session.TctFiducials }, { "secondary", session.TctSecondary } } } };
+  const fs::path reportDir = outDir / "report";
+  fs::create_directories(reportDir);
+  std::vector<std::string> pictures;
+  std::string why;
+  if (lapnav::pictures::OffScreenRenderingAvailable(&why))
+  {
+    lapnav::simulation::WriteBarPlot((reportDir / "tre_per_target.png").string(),
+      "TRE per target: initial alignment, primary and secondary registration", "target", "TRE (mm)",
+      study.TargetLabels,
+      { { "initial alignment", session.TreInitial, { 31, 119, 180 } },
+        { "primary (ICP)", session.TrePrimary, { 255, 127, 14 } },
+        { "secondary", session.TreSecondary, { 44, 160, 44 } } },
+      1000, 500);
+    // The secondary registration's view: model, stored fiducials and targets
+    // where it puts them, the true targets, and the traced surface points.
+    const Eigen::Matrix4d secondary = workflow->GetSecondaryRegistration();
+    const Eigen::Matrix4d carry = secondary * workflow->GetPrimaryRegistration().inverse();
+    vtkNew<vtkPolyData> placed;
+    placed->DeepCopy(orKidney->GetPolyData());
+    for (vtkIdType i = 0; i < placed->GetNumberOfPoints(); ++i)
+    {
+      double p[3];
+      placed->GetPoint(i, p);
+      Eigen::Vector3d q = lapnav::registration::TransformPoint(secondary, Eigen::Vector3d(p[0], p[1], p[2]));
+      placed->GetPoints()->SetPoint(i, q.data());
+    }
+    auto* truthNode = vtkMRMLLinearTransformNode::SafeDownCast(
+      workflow->GetParameterNode()->GetNodeReference(vtkSlicerRegistrationWorkflowLogic::TrueSecondaryRole()));
+    vtkNew<vtkMatrix4x4> truthMatrix;
+    truthNode->GetMatrixTransformToParent(truthMatrix);
+    Eigen::Matrix4d truth;
+    for (int r = 0; r < 4; ++r)
+    {
+      for (int c = 0; c < 4; ++c)
+      {
+        truth(r, c) = truthMatrix->GetElement(r, c);
+      }
+    }
+    auto pointsOf = [](vtkMRMLNode* node) {
+      lapnav::registration::Points points;
+      auto* list = vtkMRMLMarkupsFiducialNode::SafeDownCast(node);
+      for (int i = 0; list && i < list->GetNumberOfControlPoints(); ++i)
+      {
+        double p[3];
+        list->GetNthControlPointPosition(i, p);
+        points.push_back(Eigen::Vector3d(p[0], p[1], p[2]));
+      }
+      return points;
+    };
+    lapnav::registration::Points surfacePoints;
+    auto* traced = vtkMRMLPointCloudNode::SafeDownCast(
+      workflow->GetNode(vtkSlicerRegistrationWorkflowLogic::SurfacePointsRole()));
+    for (vtkIdType i = 0; i < traced->GetNumberOfPoints(); ++i)
+    {
+      double p[3];
+      traced->GetPoint(i, p);
+      surfacePoints.push_back(lapnav::registration::TransformPoint(carry, Eigen::Vector3d(p[0], p[1], p[2])));
+    }
+    lapnav::simulation::WriteScenePicture((reportDir / "scene_3d.png").string(), placed,
+      { { lapnav::registration::TransformPoints(
+            secondary, pointsOf(workflow->GetNode(vtkSlicerRegistrationWorkflowLogic::StoredFiducialsRole()))),
+          { 0.1, 0.3, 0.9 }, 2.5 },
+        { lapnav::registration::TransformPoints(secondary, study.Targets), { 0.1, 0.7, 0.1 }, 2.0 },
+        { lapnav::registration::TransformPoints(truth, study.Targets), { 0.9, 0.1, 0.1 }, 1.2 },
+        { surfacePoints, { 0.95, 0.8, 0.2 }, 0.7 } },
+      "secondary registration: model, stored fiducials (blue), targets (green), true targets (red), traced points "
+      "(yellow)");
+    pictures = { "tre_per_target.png", "scene_3d.png" };
+  }
+  std::ostringstream html;
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>LapNav demo</title>"
+          "<style>body{font-family:sans-serif;max-width:62em;margin:2em auto}td,th{padding:2px 8px}"
+          "img{max-width:100%}</style></head><body>\n<h1>LapNav demo: simulated OR session</h1>\n<p>Model: "
+       << orKidneySource << ". Scene: <code>scene.mrml</code> (open with <code>lapnav scene info</code>).</p>\n"
+       << "<table border=\"1\"><tr><th>target</th><th>TRE IA (mm)</th><th>TRE ICP (mm)</th><th>TRE SR (mm)</th>"
+          "<th>predicted SR (mm)</th></tr>\n";
+  for (size_t i = 0; i < study.TargetLabels.size(); ++i)
+  {
+    html << "<tr><td>" << study.TargetLabels[i] << "</td><td>" << Fixed(session.TreInitial[i], 2) << "</td><td>"
+         << Fixed(session.TrePrimary[i], 2) << "</td><td>" << Fixed(session.TreSecondary[i], 2) << "</td><td>"
+         << (i < session.PredictedSecondary.size() ? Fixed(session.PredictedSecondary[i], 2) : "") << "</td></tr>\n";
+  }
+  html << "</table>\n<p>TCT: landmarks " << Fixed(session.TctLandmarks, 0) << " s, surface "
+       << Fixed(session.TctSurface, 0) << " s, fiducials " << Fixed(session.TctFiducials, 0) << " s, secondary "
+       << Fixed(session.TctSecondary, 0) << " s (simulated clock).</p>\n";
+  for (const std::string& p : pictures)
+  {
+    html << "<p><img src=\"" << p << "\" alt=\"" << p << "\"></p>\n";
+  }
+  if (pictures.empty())
+  {
+    html << "<p>No pictures: " << why << "</p>\n";
+  }
+  html << "</body></html>\n";
+  const std::string reportFile = (reportDir / "report.html").string();
+  WriteTextAtomically(reportFile, html.str());
+  out.Line("Report: " + reportFile + (pictures.empty() ? " (no pictures: " + why + ")" :
+                                                        " with " + std::to_string(pictures.size()) + " pictures"));
+  doc["report"] = reportFile;
+  doc["pictures"] = pictures;
+
   out.Line("Open it with: lapnav scene info " + sceneFile + "   (or in 3D Slicer: File > Add Data)");
   out.Line("Done in " + Fixed(seconds, 1) + " s.");
   doc["sceneFile"] = sceneFile;
@@ -322,7 +513,11 @@ static std::vector<Command> DemoCommands()
       "kidney and tumour models, landmarks, the kidney's vertices as a point cloud, a linear and a\n"
       "B-spline transform in a hierarchy), saves it to DIR/scene.mrml (default out/demo) and\n"
       "DIR/scene.mrb, reloads both and compares every node with the original (coordinates to\n"
-      "1e-6 mm, voxel values exactly). Exit 1 if anything differs.",
+      "1e-6 mm, voxel values exactly). Exit 1 if anything differs. Before saving, it makes the left\n"
+      "kidney's model from the CT's label map and its pole targets, and plays a simulated OR session\n"
+      "(landmarks, initial alignment, surface tracing, ICP, fiducial storage, secondary registration)\n"
+      "through the registration workflow into the scene; DIR/report/report.html shows the TRE per\n"
+      "target (pictures need an X display: scripts/demo runs under xvfb-run).",
       Demo },
   };
 }

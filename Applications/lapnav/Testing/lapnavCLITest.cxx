@@ -212,6 +212,25 @@ TEST(Demo, SampleSceneRoundTripIsIdenticalAndReopens)
   }
   EXPECT_TRUE(found) << s["hierarchy"].dump(2);
   EXPECT_GE(s["dataFiles"].size(), 7u);
+
+  // The simulated OR session is in the scene: re-running it from the saved
+  // recordings gives the TRE the demo printed.
+  EXPECT_TRUE(tags.count("ScriptedModule"));
+  ASSERT_TRUE(d.contains("session")) << demo.Out;
+  ASSERT_EQ(d["session"]["targets"].size(), 8u);
+  EXPECT_TRUE(mrmltest::ReadFile(d["report"].get<std::string>()).find("TRE SR") != std::string::npos);
+  RunResult rerun = Lapnav("run --json " + Q(outDir + "/scene.mrml"), dir);
+  ASSERT_EQ(rerun.ExitCode, 0) << rerun.Err;
+  nlohmann::json m = nlohmann::json::parse(rerun.Out)["metrics"];
+  for (const char* registration : { "initialAlignment", "primary", "secondary" })
+  {
+    SCOPED_TRACE(registration);
+    ASSERT_EQ(m["tre"][registration].size(), 8u);
+    for (size_t i = 0; i < 8; ++i)
+    {
+      EXPECT_NEAR(m["tre"][registration][i].get<double>(), d["session"]["tre"][registration][i].get<double>(), 1e-6);
+    }
+  }
 }
 
 TEST(CLI, ConvertPicksTheNodeTheFormatsMean)

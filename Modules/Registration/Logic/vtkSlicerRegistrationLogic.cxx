@@ -113,6 +113,35 @@ reg::Surface ModelSurfaceToWorld(vtkMRMLModelNode* model)
   return surface;
 }
 
+// Whether `node` lies below `transform` in the hierarchy.
+bool IsUnder(vtkMRMLNode* node, vtkMRMLTransformNode* transform)
+{
+  auto* transformable = vtkMRMLTransformableNode::SafeDownCast(node);
+  vtkMRMLTransformNode* parent = transformable ? transformable->GetParentTransformNode() : nullptr;
+  return transform && parent && transform->IsTransformNodeMyChildOrSelf(parent);
+}
+
+// World points of a moving node under `output` expressed in the frame just
+// below it (the output has no parent, so its matrix maps that frame to world):
+// the registration result then goes into `output` and carries the node onto
+// the fixed one.
+void RemoveOutputFrame(reg::Points& points, vtkMRMLNode* moving, vtkMRMLLinearTransformNode* output)
+{
+  if (!IsUnder(moving, output))
+  {
+    return;
+  }
+  vtkNew<vtkMatrix4x4> matrix;
+  output->GetMatrixTransformToParent(matrix);
+  const Eigen::Matrix4d toWorld = reg::FromVtkMatrix(matrix);
+  if (std::abs(toWorld.topLeftCorner<3, 3>().determinant()) < 1e-12)
+  {
+    throw std::invalid_argument("the output transform '" + NodeName(output) +
+      "' above the moving node is singular: reset it before registering");
+  }
+  points = reg::TransformPoints(toWorld.inverse(), points);
+}
+
 bool IsDefined(vtkMRMLMarkupsNode* markups, int n)
 {
   const vtkMRMLMarkupsNode::ControlPoint* point = markups->GetNthControlPoint(n);
@@ -233,15 +262,13 @@ std::string vtkSlicerRegistrationLogic::CheckOutput(
     return "output transform '" + NodeName(output) +
       "' has a parent transform: the result is a world-to-world matrix, put the output at the top of the hierarchy";
   }
-  for (vtkMRMLNode* node : { moving, fixed })
+  // The moving node may sit under the output (the model under its
+  // registration transform): it is then registered in the frame below the
+  // output. The fixed node may not: the target would move with the result.
+  if (IsUnder(fixed, output))
   {
-    auto* transformable = vtkMRMLTransformableNode::SafeDownCast(node);
-    vtkMRMLTransformNode* parent = transformable ? transformable->GetParentTransformNode() : nullptr;
-    if (parent && output->IsTransformNodeMyChildOrSelf(parent))
-    {
-      return "node '" + NodeName(node) + "' is under the output transform '" + NodeName(output) +
-        "': its world coordinates would change with the result";
-    }
+    return "the fixed node '" + NodeName(fixed) + "' is under the output transform '" + NodeName(output) +
+      "': its world coordinates would change with the result";
   }
   return "";
 }
@@ -332,6 +359,7 @@ vtkSlicerRegistrationLogic::PairedPointResult vtkSlicerRegistrationLogic::Regist
 
   try
   {
+    RemoveOutputFrame(movingPoints, moving, output);
     reg::PairedPointResult fit = reg::RegisterPairedPoints(fixedPoints, movingPoints, options.Algorithm);
     result.Transform = fit.transform;
     result.Scale = fit.scale;
@@ -415,6 +443,7 @@ vtkSlicerRegistrationLogic::IcpResult vtkSlicerRegistrationLogic::RegisterIcp(
   try
   {
     reg::Points movingPoints = movingMarkups ? DefinedWorldPositions(movingMarkups) : ModelPointsToWorld(movingModel);
+    RemoveOutputFrame(movingPoints, moving, output);
     reg::Surface surface = ModelSurfaceToWorld(fixedModel);
     result.NumberOfMovingPoints = static_cast<int>(movingPoints.size());
     result.NumberOfFixedPoints = static_cast<int>(surface.points.size());

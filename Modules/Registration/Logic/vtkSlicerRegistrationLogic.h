@@ -7,6 +7,12 @@
 // (as SlicerIGT's Fiducial Registration Wizard and Slicer's General
 // Registration do). Each write can be undone.
 //
+// The moving node may sit under the output transform (Slicer's "model under
+// the registration transform" layout): its points are then taken in the frame
+// just below the output (world with the output's own matrix removed), so the
+// result written into the output carries the node onto the fixed one. The
+// fixed node may not be under the output.
+//
 // Algorithms: Logic/Registration (Arun 1987 / Umeyama 1991, Fitzpatrick,
 // West and Maurer 1998, Besl and McKay 1992, Chen and Medioni 1992).
 #ifndef vtkSlicerRegistrationLogic_h
@@ -113,7 +119,10 @@ public:
   /// Registers the points of `moving` (a model, point cloud or markups node)
   /// onto the surface of `fixed` (a model or point cloud; points, normals and
   /// triangles), both in world coordinates. options.initialTransform and
-  /// options.visibleFrom are in world coordinates too. Writes the result as
+  /// options.visibleFrom are in world coordinates too (for a moving node under
+  /// the output, initialTransform maps the frame below the output to world:
+  /// pass the output's current matrix to start from where the node is drawn).
+  /// Writes the result as
   /// RegisterPairedPoints does; a run that stops with TooFewInliers or
   /// Degenerate is a refusal.
   IcpResult RegisterIcp(vtkMRMLNode* moving, vtkMRMLNode* fixed, vtkMRMLLinearTransformNode* output,

@@ -259,13 +259,40 @@ TEST(RegistrationLogic, UndoRestoresEachPreviousMatrixExactly)
   EXPECT_EQ(MatrixOf(output), original);
 }
 
-TEST(RegistrationLogic, RefusesAnOutputAboveTheMovingNode)
+TEST(RegistrationLogic, RegistersAMovingNodeUnderTheOutputInItsFrameBelowIt)
+{
+  // Slicer's layout: the image-space list sits under the transform that the
+  // registration writes; whatever that transform held before must not matter.
+  Fixture f;
+  const Eigen::Matrix4d truth = Pose(20.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(10, -5, 7));
+  for (const Eigen::Matrix4d& before : { Eigen::Matrix4d(Eigen::Matrix4d::Identity()),
+         Pose(-35.0, Eigen::Vector3d(0, 1, 1), Eigen::Vector3d(-40, 3, 12)) })
+  {
+    auto* output = AddTransform(f.Scene, "Output", before);
+    auto* moving = AddList(f.Scene, "Image", Fiducials, Labels);
+    moving->SetAndObserveTransformNodeID(output->GetID());
+    auto* fixed = AddList(f.Scene, "Patient", reg::TransformPoints(truth, Fiducials), Labels);
+    auto result = f.Logic->RegisterPairedPoints(moving, fixed, output);
+    ASSERT_TRUE(result.Success) << result.ErrorMessage;
+    EXPECT_LT(MaxDifference(MatrixOf(output), truth), 1e-9);
+    for (int i = 0; i < moving->GetNumberOfControlPoints(); ++i)
+    {
+      double p[3];
+      double q[3];
+      moving->GetNthControlPointPositionWorld(i, p);
+      fixed->GetNthControlPointPositionWorld(i, q);
+      EXPECT_LT((Eigen::Vector3d(p[0], p[1], p[2]) - Eigen::Vector3d(q[0], q[1], q[2])).norm(), 1e-9);
+    }
+  }
+}
+
+TEST(RegistrationLogic, RefusesAnOutputAboveTheFixedNode)
 {
   Fixture f;
   auto* output = AddTransform(f.Scene, "Output", Eigen::Matrix4d::Identity());
   auto* moving = AddList(f.Scene, "Image", Fiducials, Labels);
-  moving->SetAndObserveTransformNodeID(output->GetID());
   auto* fixed = AddList(f.Scene, "Patient", Fiducials, Labels);
+  fixed->SetAndObserveTransformNodeID(output->GetID());
   auto result = f.Logic->RegisterPairedPoints(moving, fixed, output);
   EXPECT_FALSE(result.Success);
   EXPECT_NE(result.ErrorMessage.find("is under the output transform"), std::string::npos) << result.ErrorMessage;

@@ -1,0 +1,4 @@
+lapnav_add_gtest(NAME LapNavSimulationTests
+  SOURCES StudySimulationTest.cxx
+  LIBRARIES LapNavSimulation LapNavRegistration
+  LABELS unit)
