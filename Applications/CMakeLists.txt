@@ -1,1 +1,2 @@
 add_subdirectory(lapnav)
+add_subdirectory(lapnav-gui)

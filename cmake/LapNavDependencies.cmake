@@ -1,11 +1,15 @@
 # All dependencies come from Debian packages; scripts/bootstrap installs them.
+# Qt first: VTK's GUISupportQt module links Qt5::Widgets.
+find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Test)
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonMath CommonTransforms CommonMisc CommonExecutionModel
   IOCore IOLegacy IOXML IOXMLParser IOGeometry IOPLY IOImage FiltersCore FiltersGeneral FiltersGeometry
   FiltersModeling FiltersSources FiltersPoints FiltersExtraction FiltersHybrid ImagingCore ImagingGeneral
   ImagingStencil ImagingMorphological ImagingStatistics
   # Off-screen pictures (documentation, reports, overlays).
-  RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation InteractionStyle)
+  RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation InteractionStyle
+  # The Qt application's views.
+  GUISupportQt)
 find_package(ITK 5.2 REQUIRED COMPONENTS
   ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta ITKIOGDCM ITKIOTransformBase
   ITKIOTransformHDF5 ITKIOTransformInsightLegacy ITKTransform

@@ -1,0 +1,244 @@
+#include "qLapNavMainWindow.h"
+
+#include "MRMLTestUtilities.h"
+#include "qLapNavTaskRunner.h"
+#include "qMRMLDataTreeWidget.h"
+#include "qMRMLThreeDView.h"
+#include "qMRMLTransformSliders.h"
+#include "qMRMLWidgetsTestEnvironment.h"
+
+#include "vtkMRMLAtomicFile.h"
+#include "vtkMRMLLinearTransformNode.h"
+#include "vtkMRMLMarkupsFiducialNode.h"
+#include "vtkMRMLModelNode.h"
+#include "vtkMRMLScene.h"
+
+#include <QApplication>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QImage>
+#include <QSettings>
+#include <QTimer>
+
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkSphereSource.h>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+namespace
+{
+// A saved scene: a kidney-sized sphere under ModelToTracker, and landmarks.
+std::string WriteSampleScene(const mrmltest::TemporaryDirectory& dir)
+{
+  vtkNew<vtkMRMLScene> scene;
+  auto* transform = scene->AddNewNodeByClass("vtkMRMLLinearTransformNode", "ModelToTracker");
+  vtkNew<vtkSphereSource> sphere;
+  sphere->SetRadius(40);
+  sphere->SetCenter(10, 20, 30);
+  sphere->Update();
+  auto* model = vtkMRMLModelNode::SafeDownCast(scene->AddNewNodeByClass("vtkMRMLModelNode", "Kidney"));
+  model->SetAndObservePolyData(sphere->GetOutput());
+  model->CreateDefaultDisplayNodes();
+  model->SetAndObserveTransformNodeID(transform->GetID());
+  auto* landmarks =
+    vtkMRMLMarkupsFiducialNode::SafeDownCast(scene->AddNewNodeByClass("vtkMRMLMarkupsFiducialNode", "Landmarks"));
+  for (double x : { -20.0, 0.0, 20.0 })
+  {
+    const double p[3] = { x, 20, 70 };
+    landmarks->AddControlPoint(p);
+  }
+  landmarks->CreateDefaultDisplayNodes();
+  const std::string path = dir.File("sample.mrml");
+  EXPECT_TRUE(scene->Commit(path)) << scene->GetErrorMessage();
+  return path;
+}
+
+struct Window
+{
+  qLapNavMainWindow Main;
+  QStringList Errors;
+  int Questions = 0;
+  QMessageBox::StandardButton Answer = QMessageBox::Cancel;
+  Window()
+  {
+    Main.setErrorReporter([this](const QString& message) { Errors << message; });
+    Main.setUnsavedChangesQuestion([this] {
+      ++Questions;
+      return Answer;
+    });
+  }
+};
+} // namespace
+
+class MainWindow : public ::testing::Test
+{
+protected:
+  void SetUp() override
+  {
+    if (!qmrmltest::HasDisplay())
+    {
+      GTEST_SKIP() << "no X display for OpenGL: run under xvfb-run";
+    }
+    // Recent files go to a scratch settings file, not the user's.
+    QSettings::setPath(QSettings::NativeFormat, QSettings::UserScope, QString::fromStdString(this->Dir.Path()));
+    QApplication::setOrganizationName("LapNavTest");
+  }
+  mrmltest::TemporaryDirectory Dir;
+};
+
+TEST_F(MainWindow, OpensTheSampleSceneIntoViewsAndPanels)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  EXPECT_TRUE(w.Errors.isEmpty()) << w.Errors.join("\n").toStdString();
+  EXPECT_TRUE(w.Main.windowTitle().contains("sample.mrml"));
+  EXPECT_FALSE(w.Main.hasUnsavedChanges());
+  qmrmltest::ProcessEvents();
+  EXPECT_EQ(w.Main.threeDView()->visibleActorCount(), 2); // the model and the landmarks
+  vtkMRMLNode* kidney = w.Main.mrmlScene()->GetFirstNodeByName("Kidney");
+  ASSERT_NE(kidney, nullptr);
+  EXPECT_NE(w.Main.dataPanel()->itemForNode(kidney), nullptr);
+  EXPECT_EQ(w.Main.moduleNames(), QStringList({ "Data", "Alignment" }));
+  EXPECT_EQ(QSettings().value("recentScenes").toStringList().value(0), QString::fromStdString(path));
+
+  // A broken file is refused with the reason, and the open scene stays.
+  mrmltest::WriteFile(this->Dir.File("broken.mrml"), "<MRML><Model id=\"x\" name=</MRML>");
+  EXPECT_FALSE(w.Main.openScene(QString::fromStdString(this->Dir.File("broken.mrml"))));
+  ASSERT_EQ(w.Errors.size(), 1);
+  EXPECT_TRUE(w.Errors[0].contains("broken.mrml")) << w.Errors[0].toStdString();
+  EXPECT_NE(w.Main.mrmlScene()->GetFirstNodeByName("Kidney"), nullptr);
+}
+
+TEST_F(MainWindow, AlignmentSlidersMoveTheModelAndMarkTheSceneChanged)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  w.Main.selectModule("Alignment");
+  EXPECT_EQ(w.Main.currentModule(), QString("Alignment"));
+  auto* transform =
+    vtkMRMLLinearTransformNode::SafeDownCast(w.Main.mrmlScene()->GetFirstNodeByName("ModelToTracker"));
+  ASSERT_NE(transform, nullptr);
+  // Choose the transform in the panel's selector, as a user does.
+  QComboBox* selector = nullptr;
+  for (QComboBox* box : w.Main.findChildren<QComboBox*>())
+  {
+    if (box->findText("ModelToTracker") >= 0)
+    {
+      selector = box;
+    }
+  }
+  ASSERT_NE(selector, nullptr);
+  selector->setCurrentIndex(selector->findText("ModelToTracker"));
+  ASSERT_EQ(w.Main.alignmentPanel()->mrmlTransformNode(), transform);
+
+  // Rotating about IS turns about the model's centre (10, 20, 30): the centre stays.
+  w.Main.alignmentPanel()->setSliderValue(5, 30.0);
+  w.Main.alignmentPanel()->setSliderValue(0, 4.0);
+  w.Main.alignmentPanel()->commit();
+  double centre[4] = { 10, 20, 30, 1 }, moved[4];
+  transform->GetMatrixTransformToParent()->MultiplyPoint(centre, moved);
+  EXPECT_NEAR(moved[0], 14.0, 1e-9);
+  EXPECT_NEAR(moved[1], 20.0, 1e-9);
+  EXPECT_NEAR(moved[2], 30.0, 1e-9);
+  EXPECT_TRUE(w.Main.hasUnsavedChanges());
+
+  // Closing asks; Cancel keeps the window and the changes.
+  w.Answer = QMessageBox::Cancel;
+  EXPECT_FALSE(w.Main.close());
+  EXPECT_EQ(w.Questions, 1);
+  EXPECT_TRUE(w.Main.isVisible());
+  // Save writes the file; after that closing does not ask.
+  w.Answer = QMessageBox::Save;
+  EXPECT_TRUE(w.Main.close());
+  EXPECT_EQ(w.Questions, 2);
+  vtkNew<vtkMRMLScene> reread;
+  ASSERT_TRUE(reread->Connect(path)) << reread->GetErrorMessage();
+  auto* saved = vtkMRMLLinearTransformNode::SafeDownCast(reread->GetFirstNodeByName("ModelToTracker"));
+  ASSERT_NE(saved, nullptr);
+  EXPECT_NEAR(saved->GetMatrixTransformToParent()->GetElement(0, 3), transform->GetMatrixTransformToParent()->GetElement(0, 3), 1e-9);
+}
+
+TEST_F(MainWindow, AFailedSaveKeepsTheOldFile)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  const std::string before = mrmltest::ReadFile(path);
+  Window w;
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  w.Main.mrmlScene()->GetFirstNodeByName("Kidney")->SetName("Renamed kidney");
+  EXPECT_TRUE(w.Main.hasUnsavedChanges());
+  vtkMRMLAtomicFileSet::SetInjectWriteFailureAfter(0);
+  EXPECT_FALSE(w.Main.saveScene(QString::fromStdString(path)));
+  vtkMRMLAtomicFileSet::SetInjectWriteFailureAfter(-1);
+  ASSERT_EQ(w.Errors.size(), 1);
+  EXPECT_TRUE(w.Errors[0].contains("unchanged")) << w.Errors[0].toStdString();
+  EXPECT_EQ(mrmltest::ReadFile(path), before);
+  EXPECT_TRUE(w.Main.hasUnsavedChanges());
+  // Discarding closes without writing.
+  w.Answer = QMessageBox::Discard;
+  EXPECT_TRUE(w.Main.close());
+  EXPECT_EQ(mrmltest::ReadFile(path), before);
+}
+
+TEST_F(MainWindow, EventLoopRunsDuringALongTask)
+{
+  Window w;
+  w.Main.show();
+  // The task finishes only after the GUI thread has handled ten timer ticks:
+  // with a blocked event loop it would time out.
+  std::atomic<int> ticks{ 0 };
+  QTimer timer;
+  QObject::connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+  timer.start(10);
+  std::vector<double> reported;
+  QObject::connect(w.Main.taskRunner(), &qLapNavTaskRunner::progress, [&](double f, const QString&) { reported.push_back(f); });
+  QString outcome = "not finished";
+  ASSERT_TRUE(w.Main.taskRunner()->start("Long task", [&](const std::function<void(double, const QString&)>& progress) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (ticks < 10 && std::chrono::steady_clock::now() < deadline)
+    {
+      progress(ticks / 10.0, "waiting");
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (ticks < 10)
+    {
+      throw std::runtime_error("the GUI thread did not run");
+    }
+  }, [&](const QString& error) { outcome = error; }));
+  EXPECT_TRUE(w.Main.taskRunner()->isRunning());
+  // A second task is refused while one runs.
+  EXPECT_FALSE(w.Main.taskRunner()->start("Second", [](const auto&) {}, nullptr));
+  ASSERT_TRUE(w.Main.taskRunner()->waitForFinished(30000));
+  EXPECT_EQ(outcome, QString()) << outcome.toStdString();
+  EXPECT_GE(ticks.load(), 10);
+  EXPECT_FALSE(reported.empty());
+}
+
+TEST_F(MainWindow, ScreenshotShowsTheModel)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.resize(800, 600);
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  qmrmltest::ProcessEvents();
+  const QString png = QString::fromStdString(this->Dir.File("window.png"));
+  ASSERT_TRUE(w.Main.saveScreenshot(png));
+  QImage image(png);
+  ASSERT_FALSE(image.isNull());
+  EXPECT_EQ(image.width(), w.Main.width());
+  // The model (default colour, lit) differs from the gradient background at the view's centre.
+  const QPoint centre = w.Main.threeDView()->mapTo(&w.Main, w.Main.threeDView()->rect().center());
+  const QColor atCentre = image.pixelColor(centre);
+  const QColor nearCorner = image.pixelColor(w.Main.threeDView()->mapTo(&w.Main, QPoint(3, 3)));
+  EXPECT_NE(atCentre, nearCorner);
+  w.Answer = QMessageBox::Discard;
+}

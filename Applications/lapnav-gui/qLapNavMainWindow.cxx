@@ -1,0 +1,452 @@
+#include "qLapNavMainWindow.h"
+
+#include "qLapNavTaskRunner.h"
+#include "qMRMLDataTreeWidget.h"
+#include "qMRMLNodeComboBox.h"
+#include "qMRMLThreeDView.h"
+#include "qMRMLTransformSliders.h"
+
+#include "vtkMRMLLinearTransformNode.h"
+#include "vtkMRMLModelNode.h"
+#include "vtkMRMLScene.h"
+#include "vtkMRMLTransformableNode.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QLabel>
+#include <QMenuBar>
+#include <QProgressBar>
+#include <QScreen>
+#include <QSettings>
+#include <QSplitter>
+#include <QStackedWidget>
+#include <QStatusBar>
+#include <QVBoxLayout>
+#include <QWindow>
+
+#include <vtkCallbackCommand.h>
+#include <vtkCommand.h>
+#include <vtkNew.h>
+#include <vtkSmartPointer.h>
+
+#include <vector>
+
+namespace
+{
+const int MaximumRecentFiles = 8;
+const char* RecentFilesKey = "recentScenes";
+} // namespace
+
+struct qLapNavMainWindow::Private
+{
+  vtkSmartPointer<vtkMRMLScene> Scene = vtkSmartPointer<vtkMRMLScene>::New();
+  vtkNew<vtkCallbackCommand> ChangeCallback;
+  std::vector<std::pair<vtkSmartPointer<vtkObject>, unsigned long>> Observations;
+  bool Dirty = false;
+  bool Loading = false;
+  QString FileName;
+
+  QComboBox* ModuleSelector = nullptr;
+  QStackedWidget* Panels = nullptr;
+  QStringList ModuleNames;
+  qMRMLDataTreeWidget* Data = nullptr;
+  qMRMLNodeComboBox* AlignmentTransform = nullptr;
+  qMRMLTransformSliders* Alignment = nullptr;
+  qMRMLThreeDView* View = nullptr;
+  qLapNavTaskRunner* Runner = nullptr;
+  QProgressBar* Progress = nullptr;
+  QMenu* RecentMenu = nullptr;
+
+  std::function<QMessageBox::StandardButton()> Question;
+  std::function<void(const QString&)> ReportError;
+
+  static void OnChange(vtkObject*, unsigned long, void* clientData, void*)
+  {
+    auto* self = static_cast<Private*>(clientData);
+    if (!self->Loading)
+    {
+      self->Dirty = true;
+    }
+  }
+
+  // Any node change makes the scene dirty; observed anew after each load.
+  void ObserveForChanges()
+  {
+    for (auto& o : this->Observations)
+    {
+      o.first->RemoveObserver(o.second);
+    }
+    this->Observations.clear();
+    for (unsigned long e : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
+           static_cast<unsigned long>(vtkMRMLScene::NodeRemovedEvent) })
+    {
+      this->Observations.emplace_back(this->Scene, this->Scene->AddObserver(e, this->ChangeCallback));
+    }
+    for (int i = 0; i < this->Scene->GetNumberOfNodes(); ++i)
+    {
+      vtkMRMLNode* node = this->Scene->GetNthNode(i);
+      this->Observations.emplace_back(node, node->AddObserver(vtkCommand::ModifiedEvent, this->ChangeCallback));
+    }
+  }
+};
+
+qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(new Private)
+{
+  this->setWindowTitle(tr("LapNav"));
+  d->ChangeCallback->SetClientData(d.get());
+  d->ChangeCallback->SetCallback(&Private::OnChange);
+  d->Question = [this] {
+    return QMessageBox::question(this, tr("Unsaved changes"),
+      tr("The scene has changes that are not saved. Save them first?"),
+      QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+  };
+  d->ReportError = [this](const QString& message) { QMessageBox::critical(this, tr("LapNav"), message); };
+
+  // Views on the right.
+  d->View = new qMRMLThreeDView(this);
+  this->setCentralWidget(d->View);
+
+  // Module selector and panels on the left.
+  auto* dock = new QDockWidget(tr("Modules"), this);
+  dock->setObjectName("ModulePanel");
+  dock->setFeatures(QDockWidget::NoDockWidgetFeatures);
+  auto* left = new QWidget(dock);
+  auto* leftLayout = new QVBoxLayout(left);
+  d->ModuleSelector = new QComboBox(left);
+  d->Panels = new QStackedWidget(left);
+  leftLayout->addWidget(d->ModuleSelector);
+  leftLayout->addWidget(d->Panels, 1);
+  dock->setWidget(left);
+  left->setMinimumWidth(460);
+  this->addDockWidget(Qt::LeftDockWidgetArea, dock);
+
+  d->Data = new qMRMLDataTreeWidget(d->Panels);
+  auto* alignmentPage = new QWidget(d->Panels);
+  auto* alignmentLayout = new QVBoxLayout(alignmentPage);
+  alignmentLayout->addWidget(new QLabel(tr("Transform to move:"), alignmentPage));
+  d->AlignmentTransform = new qMRMLNodeComboBox(alignmentPage);
+  d->AlignmentTransform->setNodeTypes({ "vtkMRMLLinearTransformNode" });
+  d->AlignmentTransform->setNoneEnabled(true);
+  alignmentLayout->addWidget(d->AlignmentTransform);
+  d->Alignment = new qMRMLTransformSliders(alignmentPage);
+  d->Alignment->setViewCamera(d->View->camera());
+  alignmentLayout->addWidget(d->Alignment, 1);
+  for (auto page : { std::make_pair(QStringLiteral("Data"), static_cast<QWidget*>(d->Data)),
+         std::make_pair(QStringLiteral("Alignment"), alignmentPage) })
+  {
+    d->ModuleNames << page.first;
+    d->ModuleSelector->addItem(page.first);
+    d->Panels->addWidget(page.second);
+  }
+  connect(d->ModuleSelector, QOverload<int>::of(&QComboBox::currentIndexChanged), d->Panels,
+    &QStackedWidget::setCurrentIndex);
+  connect(d->AlignmentTransform, &qMRMLNodeComboBox::currentNodeChanged, this, [this](vtkMRMLNode* node) {
+    auto* transform = vtkMRMLLinearTransformNode::SafeDownCast(node);
+    d->Alignment->setMRMLTransformNode(transform);
+    if (!transform)
+    {
+      return;
+    }
+    // Rotate about the centre of the models the transform moves.
+    double low[3] = { 1e300, 1e300, 1e300 }, high[3] = { -1e300, -1e300, -1e300 };
+    bool any = false;
+    for (vtkMRMLNode* n : d->Scene->GetNodesByClass("vtkMRMLModelNode"))
+    {
+      auto* model = vtkMRMLModelNode::SafeDownCast(n);
+      double b[6];
+      if (model->GetParentTransformNode() == transform && model->GetRASBounds(b))
+      {
+        for (int i = 0; i < 3; ++i)
+        {
+          low[i] = std::min(low[i], b[2 * i]);
+          high[i] = std::max(high[i], b[2 * i + 1]);
+        }
+        any = true;
+      }
+    }
+    if (any)
+    {
+      d->Alignment->setCenterOfRotation(
+        0.5 * (low[0] + high[0]), 0.5 * (low[1] + high[1]), 0.5 * (low[2] + high[2]));
+    }
+  });
+
+  d->Runner = new qLapNavTaskRunner(this);
+  d->Progress = new QProgressBar(this);
+  d->Progress->setRange(0, 100);
+  d->Progress->setVisible(false);
+  this->statusBar()->addPermanentWidget(d->Progress);
+  connect(d->Runner, &qLapNavTaskRunner::started, this, [this](const QString& name) {
+    d->Progress->setValue(0);
+    d->Progress->setVisible(true);
+    this->statusBar()->showMessage(tr("%1...").arg(name));
+  });
+  connect(d->Runner, &qLapNavTaskRunner::progress, this, [this](double fraction, const QString& stage) {
+    d->Progress->setValue(static_cast<int>(fraction * 100));
+    if (!stage.isEmpty())
+    {
+      this->statusBar()->showMessage(stage);
+    }
+  });
+  connect(d->Runner, &qLapNavTaskRunner::finished, this, [this](const QString& name, const QString& error) {
+    d->Progress->setVisible(false);
+    this->statusBar()->showMessage(error.isEmpty() ? tr("%1 done").arg(name) : tr("%1 failed: %2").arg(name, error), 5000);
+  });
+
+  // File menu.
+  QMenu* file = this->menuBar()->addMenu(tr("&File"));
+  file->addAction(tr("&New scene"), this, &qLapNavMainWindow::newScene, QKeySequence::New);
+  file->addAction(tr("&Open scene..."), this, [this] {
+    const QString name = QFileDialog::getOpenFileName(this, tr("Open scene"), QFileInfo(d->FileName).path(),
+      tr("Scenes (*.mrml *.mrb)"));
+    if (!name.isEmpty())
+    {
+      this->openScene(name);
+    }
+  }, QKeySequence::Open);
+  d->RecentMenu = file->addMenu(tr("Recent scenes"));
+  file->addAction(tr("&Save scene"), this, [this] {
+    if (d->FileName.isEmpty())
+    {
+      const QString name = QFileDialog::getSaveFileName(this, tr("Save scene"), QString(), tr("Scenes (*.mrml *.mrb)"));
+      if (!name.isEmpty())
+      {
+        this->saveScene(name);
+      }
+      return;
+    }
+    this->saveScene(d->FileName);
+  }, QKeySequence::Save);
+  file->addAction(tr("Save scene &as..."), this, [this] {
+    const QString name = QFileDialog::getSaveFileName(this, tr("Save scene as"), d->FileName, tr("Scenes (*.mrml *.mrb)"));
+    if (!name.isEmpty())
+    {
+      this->saveScene(name);
+    }
+  }, QKeySequence::SaveAs);
+  file->addSeparator();
+  file->addAction(tr("&Quit"), this, &QWidget::close, QKeySequence::Quit);
+  QMenu* edit = this->menuBar()->addMenu(tr("&Edit"));
+  QAction* undo = edit->addAction(tr("&Undo alignment"), d->Alignment, &qMRMLTransformSliders::undo, QKeySequence::Undo);
+  QAction* redo = edit->addAction(tr("&Redo alignment"), d->Alignment, &qMRMLTransformSliders::redo, QKeySequence::Redo);
+  auto updateUndo = [this, undo, redo] {
+    undo->setEnabled(d->Alignment->canUndo());
+    redo->setEnabled(d->Alignment->canRedo());
+  };
+  connect(d->Alignment, &qMRMLTransformSliders::undoRedoChanged, this, updateUndo);
+  updateUndo();
+
+  auto refreshRecent = [this] {
+    d->RecentMenu->clear();
+    const QStringList recent = QSettings().value(RecentFilesKey).toStringList();
+    for (const QString& name : recent)
+    {
+      d->RecentMenu->addAction(name, this, [this, name] { this->openScene(name); });
+    }
+    d->RecentMenu->setEnabled(!recent.isEmpty());
+  };
+  connect(d->RecentMenu, &QMenu::aboutToShow, this, refreshRecent);
+  refreshRecent();
+
+  d->View->setMRMLScene(d->Scene);
+  d->Data->setMRMLScene(d->Scene);
+  d->AlignmentTransform->setMRMLScene(d->Scene);
+  d->ObserveForChanges();
+  this->resize(1280, 800);
+}
+
+qLapNavMainWindow::~qLapNavMainWindow()
+{
+  d->Runner->waitForFinished(60000);
+  for (auto& o : d->Observations)
+  {
+    o.first->RemoveObserver(o.second);
+  }
+}
+
+vtkMRMLScene* qLapNavMainWindow::mrmlScene() const
+{
+  return d->Scene;
+}
+
+qMRMLThreeDView* qLapNavMainWindow::threeDView() const
+{
+  return d->View;
+}
+
+qMRMLDataTreeWidget* qLapNavMainWindow::dataPanel() const
+{
+  return d->Data;
+}
+
+qMRMLTransformSliders* qLapNavMainWindow::alignmentPanel() const
+{
+  return d->Alignment;
+}
+
+qLapNavTaskRunner* qLapNavMainWindow::taskRunner() const
+{
+  return d->Runner;
+}
+
+QStringList qLapNavMainWindow::moduleNames() const
+{
+  return d->ModuleNames;
+}
+
+QString qLapNavMainWindow::currentModule() const
+{
+  return d->ModuleSelector->currentText();
+}
+
+void qLapNavMainWindow::selectModule(const QString& name)
+{
+  const int index = d->ModuleNames.indexOf(name);
+  if (index >= 0)
+  {
+    d->ModuleSelector->setCurrentIndex(index);
+  }
+}
+
+bool qLapNavMainWindow::hasUnsavedChanges() const
+{
+  return d->Dirty;
+}
+
+void qLapNavMainWindow::setUnsavedChangesQuestion(std::function<QMessageBox::StandardButton()> question)
+{
+  d->Question = std::move(question);
+}
+
+void qLapNavMainWindow::setErrorReporter(std::function<void(const QString&)> reporter)
+{
+  d->ReportError = std::move(reporter);
+}
+
+bool qLapNavMainWindow::maybeSave()
+{
+  if (!d->Dirty)
+  {
+    return true;
+  }
+  switch (d->Question())
+  {
+    case QMessageBox::Save:
+      return !d->FileName.isEmpty() && this->saveScene(d->FileName);
+    case QMessageBox::Discard:
+      return true;
+    default:
+      return false;
+  }
+}
+
+void qLapNavMainWindow::newScene()
+{
+  if (!this->maybeSave())
+  {
+    return;
+  }
+  d->Loading = true;
+  d->Scene->Clear();
+  d->Loading = false;
+  d->FileName.clear();
+  d->Dirty = false;
+  d->ObserveForChanges();
+  this->setWindowTitle(tr("LapNav"));
+}
+
+bool qLapNavMainWindow::openScene(const QString& fileName)
+{
+  if (!this->maybeSave())
+  {
+    return false;
+  }
+  d->Loading = true;
+  const bool ok = d->Scene->Connect(fileName.toStdString());
+  d->Loading = false;
+  if (!ok)
+  {
+    d->ReportError(tr("Cannot open %1:\n%2").arg(fileName, QString::fromStdString(d->Scene->GetErrorMessage())));
+    return false;
+  }
+  d->FileName = QFileInfo(fileName).absoluteFilePath();
+  d->Dirty = false;
+  d->ObserveForChanges();
+  QSettings settings;
+  QStringList recent = settings.value(RecentFilesKey).toStringList();
+  recent.removeAll(d->FileName);
+  recent.prepend(d->FileName);
+  while (recent.size() > MaximumRecentFiles)
+  {
+    recent.removeLast();
+  }
+  settings.setValue(RecentFilesKey, recent);
+  this->setWindowTitle(tr("LapNav - %1").arg(QFileInfo(fileName).fileName()));
+  d->View->updateNow();
+  d->View->resetCamera();
+  d->Data->updateNow();
+  // The alignment panel starts on the scene's first linear transform.
+  d->AlignmentTransform->setCurrentNode(d->Scene->GetFirstNodeByClass("vtkMRMLLinearTransformNode"));
+  return true;
+}
+
+bool qLapNavMainWindow::saveScene(const QString& fileName)
+{
+  d->Loading = true; // storage nodes created while saving are not user changes
+  const bool ok = d->Scene->Commit(fileName.toStdString());
+  d->Loading = false;
+  if (!ok)
+  {
+    d->ReportError(tr("Cannot save %1 (the file on disk is unchanged):\n%2")
+                     .arg(fileName, QString::fromStdString(d->Scene->GetErrorMessage())));
+    return false;
+  }
+  d->FileName = QFileInfo(fileName).absoluteFilePath();
+  d->Dirty = false;
+  d->ObserveForChanges();
+  this->setWindowTitle(tr("LapNav - %1").arg(QFileInfo(fileName).fileName()));
+  return true;
+}
+
+bool qLapNavMainWindow::saveScreenshot(const QString& fileName)
+{
+  QApplication::processEvents();
+  d->View->updateNow();
+  QPixmap picture;
+  // The screen grab includes the OpenGL view; QWidget::grab may not.
+  if (QWindow* window = this->windowHandle())
+  {
+    if (QScreen* screen = window->screen())
+    {
+      picture = screen->grabWindow(this->winId());
+    }
+  }
+  if (picture.isNull())
+  {
+    picture = this->grab();
+  }
+  return !picture.isNull() && picture.save(fileName, "PNG");
+}
+
+void qLapNavMainWindow::closeEvent(QCloseEvent* event)
+{
+  if (d->Runner->isRunning())
+  {
+    d->ReportError(tr("Wait for the running task to finish before closing."));
+    event->ignore();
+    return;
+  }
+  if (this->maybeSave())
+  {
+    event->accept();
+  }
+  else
+  {
+    event->ignore();
+  }
+}

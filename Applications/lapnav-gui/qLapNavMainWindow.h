@@ -1,0 +1,68 @@
+// The lapnav-gui main window, laid out as Slicer's: a module selector and the
+// module's panel on the left, the views on the right, File > Open/Save scene
+// through the scene library with recent files, and a question before
+// unsaved changes are lost.
+#ifndef qLapNavMainWindow_h
+#define qLapNavMainWindow_h
+
+#include <QMainWindow>
+#include <QMessageBox>
+
+#include <functional>
+#include <memory>
+
+class vtkMRMLScene;
+class qLapNavTaskRunner;
+class qMRMLDataTreeWidget;
+class qMRMLThreeDView;
+class qMRMLTransformSliders;
+
+class qLapNavMainWindow : public QMainWindow
+{
+  Q_OBJECT
+public:
+  explicit qLapNavMainWindow(QWidget* parent = nullptr);
+  ~qLapNavMainWindow() override;
+
+  vtkMRMLScene* mrmlScene() const;
+  qMRMLThreeDView* threeDView() const;
+  qMRMLDataTreeWidget* dataPanel() const;
+  qMRMLTransformSliders* alignmentPanel() const;
+  qLapNavTaskRunner* taskRunner() const;
+
+  /// Module panel names, in the selector's order ("Data", "Alignment", ...).
+  QStringList moduleNames() const;
+  QString currentModule() const;
+
+  /// Whether the scene changed since it was opened or saved.
+  bool hasUnsavedChanges() const;
+  /// Replaces the question asked before unsaved changes are lost (tests):
+  /// returns Save, Discard or Cancel.
+  void setUnsavedChangesQuestion(std::function<QMessageBox::StandardButton()> question);
+  /// Replaces the error box (tests): receives the message.
+  void setErrorReporter(std::function<void(const QString&)> reporter);
+
+  /// Loads a scene file (.mrml or .mrb), replacing the current scene after
+  /// asking about unsaved changes. False, with the error reported and the
+  /// current scene unchanged, when the file cannot be read.
+  bool openScene(const QString& fileName);
+  /// Saves atomically (a failed save keeps the old file) and reports errors.
+  bool saveScene(const QString& fileName);
+  /// Renders the whole window (views included) into a PNG.
+  bool saveScreenshot(const QString& fileName);
+
+public slots:
+  void selectModule(const QString& name);
+  void newScene();
+
+protected:
+  void closeEvent(QCloseEvent* event) override;
+
+private:
+  struct Private;
+  std::unique_ptr<Private> d;
+  /// True when it is fine to drop the scene (saved, discarded, or unchanged).
+  bool maybeSave();
+};
+
+#endif
