@@ -3,11 +3,14 @@
 #include "qLapNavTaskRunner.h"
 #include "qMRMLDataTreeWidget.h"
 #include "qMRMLNodeComboBox.h"
+#include "qMRMLSliceView.h"
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
 
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLModelNode.h"
+#include "vtkMRMLScalarVolumeNode.h"
+#include "vtkMRMLSegmentationNode.h"
 #include "vtkMRMLScene.h"
 #include "vtkMRMLTransformableNode.h"
 
@@ -58,6 +61,7 @@ struct qLapNavMainWindow::Private
   qMRMLNodeComboBox* AlignmentTransform = nullptr;
   qMRMLTransformSliders* Alignment = nullptr;
   qMRMLThreeDView* View = nullptr;
+  qMRMLSliceView* Slice = nullptr;
   qLapNavTaskRunner* Runner = nullptr;
   QProgressBar* Progress = nullptr;
   QMenu* RecentMenu = nullptr;
@@ -107,9 +111,16 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   };
   d->ReportError = [this](const QString& message) { QMessageBox::critical(this, tr("LapNav"), message); };
 
-  // Views on the right.
-  d->View = new qMRMLThreeDView(this);
-  this->setCentralWidget(d->View);
+  // Views on the right: 3D, and a CT slice with the segmentation outline.
+  auto* views = new QSplitter(Qt::Horizontal, this);
+  d->View = new qMRMLThreeDView(views);
+  d->Slice = new qMRMLSliceView(views);
+  views->addWidget(d->View);
+  views->addWidget(d->Slice);
+  views->setStretchFactor(0, 3);
+  views->setStretchFactor(1, 2);
+  views->setSizes({ 480, 320 });
+  this->setCentralWidget(views);
 
   // Module selector and panels on the left.
   auto* dock = new QDockWidget(tr("Modules"), this);
@@ -279,6 +290,11 @@ qMRMLThreeDView* qLapNavMainWindow::threeDView() const
   return d->View;
 }
 
+qMRMLSliceView* qLapNavMainWindow::sliceView() const
+{
+  return d->Slice;
+}
+
 qMRMLDataTreeWidget* qLapNavMainWindow::dataPanel() const
 {
   return d->Data;
@@ -352,6 +368,8 @@ void qLapNavMainWindow::newScene()
     return;
   }
   d->Loading = true;
+  d->Slice->setVolumeNode(nullptr);
+  d->Slice->setSegmentationNode(nullptr);
   d->Scene->Clear();
   d->Loading = false;
   d->FileName.clear();
@@ -390,6 +408,19 @@ bool qLapNavMainWindow::openScene(const QString& fileName)
   d->View->updateNow();
   d->View->resetCamera();
   d->Data->updateNow();
+  // The slice view shows the first CT (not a label map) and segmentation.
+  vtkMRMLScalarVolumeNode* ct = nullptr;
+  for (vtkMRMLNode* n : d->Scene->GetNodesByClass("vtkMRMLScalarVolumeNode"))
+  {
+    auto* volume = vtkMRMLScalarVolumeNode::SafeDownCast(n);
+    if (!ct && !volume->IsLabelMap())
+    {
+      ct = volume;
+    }
+  }
+  d->Slice->setVolumeNode(ct);
+  d->Slice->setSegmentationNode(
+    vtkMRMLSegmentationNode::SafeDownCast(d->Scene->GetFirstNodeByClass("vtkMRMLSegmentationNode")));
   // The alignment panel starts on the scene's first linear transform.
   d->AlignmentTransform->setCurrentNode(d->Scene->GetFirstNodeByClass("vtkMRMLLinearTransformNode"));
   return true;

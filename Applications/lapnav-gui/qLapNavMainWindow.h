@@ -14,6 +14,7 @@
 class vtkMRMLScene;
 class qLapNavTaskRunner;
 class qMRMLDataTreeWidget;
+class qMRMLSliceView;
 class qMRMLThreeDView;
 class qMRMLTransformSliders;
 
@@ -26,6 +27,7 @@ public:
 
   vtkMRMLScene* mrmlScene() const;
   qMRMLThreeDView* threeDView() const;
+  qMRMLSliceView* sliceView() const;
   qMRMLDataTreeWidget* dataPanel() const;
   qMRMLTransformSliders* alignmentPanel() const;
   qLapNavTaskRunner* taskRunner() const;

@@ -3,6 +3,7 @@
 #include "MRMLTestUtilities.h"
 #include "qLapNavTaskRunner.h"
 #include "qMRMLDataTreeWidget.h"
+#include "qMRMLSliceView.h"
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
 #include "qMRMLWidgetsTestEnvironment.h"
@@ -11,6 +12,7 @@
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLMarkupsFiducialNode.h"
 #include "vtkMRMLModelNode.h"
+#include "vtkMRMLScalarVolumeNode.h"
 #include "vtkMRMLScene.h"
 
 #include <QApplication>
@@ -20,7 +22,10 @@
 #include <QSettings>
 #include <QTimer>
 
+#include <vtkDataArray.h>
+#include <vtkImageData.h>
 #include <vtkMatrix4x4.h>
+#include <vtkPointData.h>
 #include <vtkNew.h>
 #include <vtkSphereSource.h>
 
@@ -53,6 +58,15 @@ std::string WriteSampleScene(const mrmltest::TemporaryDirectory& dir)
     landmarks->AddControlPoint(p);
   }
   landmarks->CreateDefaultDisplayNodes();
+  vtkNew<vtkImageData> image;
+  image->SetDimensions(16, 16, 16);
+  image->AllocateScalars(VTK_SHORT, 1);
+  image->GetPointData()->GetScalars()->Fill(40);
+  auto* ct = vtkMRMLScalarVolumeNode::SafeDownCast(scene->AddNewNodeByClass("vtkMRMLScalarVolumeNode", "CT"));
+  ct->SetAndObserveImageData(image);
+  ct->SetSpacing(5, 5, 5);
+  ct->SetOrigin(-30, -20, -10);
+  ct->CreateDefaultDisplayNodes();
   const std::string path = dir.File("sample.mrml");
   EXPECT_TRUE(scene->Commit(path)) << scene->GetErrorMessage();
   return path;
@@ -106,6 +120,10 @@ TEST_F(MainWindow, OpensTheSampleSceneIntoViewsAndPanels)
   ASSERT_NE(kidney, nullptr);
   EXPECT_NE(w.Main.dataPanel()->itemForNode(kidney), nullptr);
   EXPECT_EQ(w.Main.moduleNames(), QStringList({ "Data", "Alignment" }));
+  // The slice view shows the CT: 80 mm wide at its 5 mm voxel size, and its middle slice.
+  ASSERT_EQ(w.Main.sliceView()->volumeNode(), w.Main.mrmlScene()->GetFirstNodeByName("CT"));
+  EXPECT_EQ(w.Main.sliceView()->sliceImage().width(), 16);
+  EXPECT_NEAR(w.Main.sliceView()->sliceOffset(), -10 + 7.5 * 5, 1e-9);
   EXPECT_EQ(QSettings().value("recentScenes").toStringList().value(0), QString::fromStdString(path));
 
   // A broken file is refused with the reason, and the open scene stays.
