@@ -13,3 +13,10 @@ vtk_module_autoinit(TARGETS LapNavWidgets MODULES VTK::GUISupportQt VTK::Renderi
 if(BUILD_TESTING)
   add_subdirectory(Testing)
 endif()
+
+# The modules' panels, which build on the widgets above.
+foreach(module Segmentation Registration Overlay)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/Modules/${module}/Widgets/CMakeLists.txt)
+    add_subdirectory(${PROJECT_SOURCE_DIR}/Modules/${module}/Widgets ${CMAKE_BINARY_DIR}/Modules/${module}/Widgets)
+  endif()
+endforeach()

@@ -6,6 +6,7 @@
 #include "qMRMLSliceView.h"
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
+#include "qSlicerRegistrationModuleWidget.h"
 
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLModelNode.h"
@@ -60,6 +61,7 @@ struct qLapNavMainWindow::Private
   qMRMLDataTreeWidget* Data = nullptr;
   qMRMLNodeComboBox* AlignmentTransform = nullptr;
   qMRMLTransformSliders* Alignment = nullptr;
+  qSlicerRegistrationModuleWidget* Registration = nullptr;
   qMRMLThreeDView* View = nullptr;
   qMRMLSliceView* Slice = nullptr;
   qLapNavTaskRunner* Runner = nullptr;
@@ -147,8 +149,10 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   d->Alignment = new qMRMLTransformSliders(alignmentPage);
   d->Alignment->setViewCamera(d->View->camera());
   alignmentLayout->addWidget(d->Alignment, 1);
+  d->Registration = new qSlicerRegistrationModuleWidget(d->Panels);
   for (auto page : { std::make_pair(QStringLiteral("Data"), static_cast<QWidget*>(d->Data)),
-         std::make_pair(QStringLiteral("Alignment"), alignmentPage) })
+         std::make_pair(QStringLiteral("Alignment"), alignmentPage),
+         std::make_pair(QStringLiteral("Registration"), static_cast<QWidget*>(d->Registration)) })
   {
     d->ModuleNames << page.first;
     d->ModuleSelector->addItem(page.first);
@@ -267,6 +271,7 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   d->View->setMRMLScene(d->Scene);
   d->Data->setMRMLScene(d->Scene);
   d->AlignmentTransform->setMRMLScene(d->Scene);
+  d->Registration->setMRMLScene(d->Scene);
   d->ObserveForChanges();
   this->resize(1280, 800);
 }
@@ -303,6 +308,11 @@ qMRMLDataTreeWidget* qLapNavMainWindow::dataPanel() const
 qMRMLTransformSliders* qLapNavMainWindow::alignmentPanel() const
 {
   return d->Alignment;
+}
+
+qSlicerRegistrationModuleWidget* qLapNavMainWindow::registrationPanel() const
+{
+  return d->Registration;
 }
 
 qLapNavTaskRunner* qLapNavMainWindow::taskRunner() const

@@ -17,6 +17,7 @@ class qMRMLDataTreeWidget;
 class qMRMLSliceView;
 class qMRMLThreeDView;
 class qMRMLTransformSliders;
+class qSlicerRegistrationModuleWidget;
 
 class qLapNavMainWindow : public QMainWindow
 {
@@ -30,6 +31,7 @@ public:
   qMRMLSliceView* sliceView() const;
   qMRMLDataTreeWidget* dataPanel() const;
   qMRMLTransformSliders* alignmentPanel() const;
+  qSlicerRegistrationModuleWidget* registrationPanel() const;
   qLapNavTaskRunner* taskRunner() const;
 
   /// Module panel names, in the selector's order ("Data", "Alignment", ...).

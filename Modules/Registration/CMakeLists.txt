@@ -14,3 +14,4 @@ endforeach()
 if(BUILD_TESTING)
   add_subdirectory(Testing)
 endif()
+# Its Qt panels come after the widgets library (Widgets/ is added after Modules/).

@@ -6,6 +6,8 @@
 #include "qMRMLSliceView.h"
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
+#include "qSlicerRegistrationModuleWidget.h"
+#include "qMRMLNodeComboBox.h"
 #include "qMRMLWidgetsTestEnvironment.h"
 
 #include "vtkMRMLAtomicFile.h"
@@ -119,7 +121,7 @@ TEST_F(MainWindow, OpensTheSampleSceneIntoViewsAndPanels)
   vtkMRMLNode* kidney = w.Main.mrmlScene()->GetFirstNodeByName("Kidney");
   ASSERT_NE(kidney, nullptr);
   EXPECT_NE(w.Main.dataPanel()->itemForNode(kidney), nullptr);
-  EXPECT_EQ(w.Main.moduleNames(), QStringList({ "Data", "Alignment" }));
+  EXPECT_EQ(w.Main.moduleNames(), QStringList({ "Data", "Alignment", "Registration" }));
   // The slice view shows the CT: 80 mm wide at its 5 mm voxel size, and its middle slice.
   ASSERT_EQ(w.Main.sliceView()->volumeNode(), w.Main.mrmlScene()->GetFirstNodeByName("CT"));
   EXPECT_EQ(w.Main.sliceView()->sliceImage().width(), 16);
@@ -183,6 +185,40 @@ TEST_F(MainWindow, AlignmentSlidersMoveTheModelAndMarkTheSceneChanged)
   auto* saved = vtkMRMLLinearTransformNode::SafeDownCast(reread->GetFirstNodeByName("ModelToTracker"));
   ASSERT_NE(saved, nullptr);
   EXPECT_NEAR(saved->GetMatrixTransformToParent()->GetElement(0, 3), transform->GetMatrixTransformToParent()->GetElement(0, 3), 1e-9);
+}
+
+TEST_F(MainWindow, RegistrationPanelRegistersTheSceneLandmarks)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  // "Acquired": the landmarks shifted by (5, 0, 0) in the patient.
+  auto* landmarks = vtkMRMLMarkupsFiducialNode::SafeDownCast(w.Main.mrmlScene()->GetFirstNodeByName("Landmarks"));
+  auto* acquired = vtkMRMLMarkupsFiducialNode::SafeDownCast(
+    w.Main.mrmlScene()->AddNewNodeByClass("vtkMRMLMarkupsFiducialNode", "Acquired"));
+  for (int i = 0; i < landmarks->GetNumberOfControlPoints(); ++i)
+  {
+    double p[3];
+    landmarks->GetNthControlPointPositionWorld(i, p);
+    p[0] += 5.0;
+    acquired->AddControlPoint(p);
+  }
+  const double extra[3] = { 0, 0, 0 }; // a fourth, non-collinear point
+  double shifted[3] = { 5, 0, 0 };
+  landmarks->AddControlPoint(extra);
+  acquired->AddControlPoint(shifted);
+  w.Main.selectModule("Registration");
+  qSlicerRegistrationModuleWidget* panel = w.Main.registrationPanel();
+  panel->movingSelector()->setCurrentNode(landmarks);
+  panel->fixedSelector()->setCurrentNode(acquired);
+  ASSERT_TRUE(panel->registerPairedPoints()) << panel->resultText().toStdString();
+  EXPECT_NEAR(panel->lastFre(), 0.0, 1e-9);
+  auto* result = vtkMRMLLinearTransformNode::SafeDownCast(panel->outputSelector()->currentNode());
+  ASSERT_NE(result, nullptr);
+  EXPECT_NEAR(result->GetMatrixTransformToParent()->GetElement(0, 3), 5.0, 1e-9);
+  EXPECT_TRUE(w.Main.hasUnsavedChanges());
+  w.Answer = QMessageBox::Discard;
 }
 
 TEST_F(MainWindow, AFailedSaveKeepsTheOldFile)
