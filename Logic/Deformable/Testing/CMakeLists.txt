@@ -1,0 +1,4 @@
+lapnav_add_gtest(NAME LapNavDeformableTests
+  SOURCES FreeFormDeformationTest.cxx
+  LIBRARIES LapNavDeformable ${ITK_LIBRARIES}
+  LABELS unit)
