@@ -1,5 +1,7 @@
 #include "qMRMLDataTreeWidget.h"
 
+#include "qMRMLObservations.h"
+
 #include "vtkMRMLDisplayNode.h"
 #include "vtkMRMLDisplayableNode.h"
 #include "vtkMRMLScene.h"
@@ -13,7 +15,6 @@
 #include <QTreeWidget>
 #include <QVBoxLayout>
 
-#include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
@@ -47,27 +48,12 @@ public:
   QTreeWidget* Tree = nullptr;
   QTimer* UpdateTimer = nullptr;
   vtkSmartPointer<vtkMRMLScene> Scene;
-  vtkNew<vtkCallbackCommand> Callback;
-  std::vector<std::pair<vtkSmartPointer<vtkObject>, unsigned long>> Observations;
+  qMRMLObservations Observations{ &qMRMLDataTreeWidgetPrivate::OnEvent, this };
   std::map<std::string, QTreeWidgetItem*> Items;
 
   static void OnEvent(vtkObject*, unsigned long, void* clientData, void*)
   {
     static_cast<qMRMLDataTreeWidgetPrivate*>(clientData)->UpdateTimer->start();
-  }
-
-  void Observe(vtkObject* object, unsigned long event)
-  {
-    this->Observations.emplace_back(object, object->AddObserver(event, this->Callback));
-  }
-
-  void StopObserving()
-  {
-    for (auto& o : this->Observations)
-    {
-      o.first->RemoveObserver(o.second);
-    }
-    this->Observations.clear();
   }
 
   static bool Listed(vtkMRMLNode* node)
@@ -133,19 +119,13 @@ public:
   void Rebuild()
   {
     const std::string current = this->Q->currentNode() ? this->Q->currentNode()->GetID() : std::string();
-    this->StopObserving();
+    this->Observations.RemoveAll();
     QSignalBlocker block(this->Tree);
     this->Tree->clear();
     std::map<std::string, QTreeWidgetItem*> built;
     if (this->Scene)
     {
-      for (unsigned long e : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
-             static_cast<unsigned long>(vtkMRMLScene::NodeRemovedEvent),
-             static_cast<unsigned long>(vtkMRMLScene::EndImportEvent),
-             static_cast<unsigned long>(vtkMRMLScene::EndCloseEvent) })
-      {
-        this->Observe(this->Scene, e);
-      }
+      this->Observations.ObserveSceneContent(this->Scene);
       for (int i = 0; i < this->Scene->GetNumberOfNodes(); ++i)
       {
         vtkMRMLNode* node = this->Scene->GetNthNode(i);
@@ -153,13 +133,13 @@ public:
         {
           continue;
         }
-        this->Observe(node, vtkCommand::ModifiedEvent);
+        this->Observations.Observe(node, vtkCommand::ModifiedEvent);
         QTreeWidgetItem* item = this->ItemFor(node, built);
         if (auto* displayable = vtkMRMLDisplayableNode::SafeDownCast(node))
         {
           if (vtkMRMLDisplayNode* display = displayable->GetDisplayNode())
           {
-            this->Observe(display, vtkCommand::ModifiedEvent);
+            this->Observations.Observe(display, vtkCommand::ModifiedEvent);
           }
           this->DecorateDisplay(item, displayable);
         }
@@ -193,8 +173,6 @@ qMRMLDataTreeWidget::qMRMLDataTreeWidget(QWidget* parent) : QWidget(parent), d(n
   d->Tree->header()->resizeSection(OpacityColumn, 70);
   d->Tree->header()->setStretchLastSection(false);
   layout->addWidget(d->Tree);
-  d->Callback->SetClientData(d.get());
-  d->Callback->SetCallback(&qMRMLDataTreeWidgetPrivate::OnEvent);
   d->UpdateTimer = new QTimer(this);
   d->UpdateTimer->setSingleShot(true);
   d->UpdateTimer->setInterval(0);
@@ -226,10 +204,7 @@ qMRMLDataTreeWidget::qMRMLDataTreeWidget(QWidget* parent) : QWidget(parent), d(n
     [this](QTreeWidgetItem* item, QTreeWidgetItem*) { emit this->currentNodeChanged(this->nodeForItem(item)); });
 }
 
-qMRMLDataTreeWidget::~qMRMLDataTreeWidget()
-{
-  d->StopObserving();
-}
+qMRMLDataTreeWidget::~qMRMLDataTreeWidget() = default;
 
 vtkMRMLScene* qMRMLDataTreeWidget::mrmlScene() const
 {
@@ -243,7 +218,7 @@ QTreeWidget* qMRMLDataTreeWidget::treeWidget() const
 
 void qMRMLDataTreeWidget::setMRMLScene(vtkMRMLScene* scene)
 {
-  d->StopObserving();
+  d->Observations.RemoveAll();
   d->Scene = scene;
   d->Rebuild();
 }

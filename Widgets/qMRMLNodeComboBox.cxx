@@ -1,5 +1,7 @@
 #include "qMRMLNodeComboBox.h"
 
+#include "qMRMLObservations.h"
+
 #include "vtkMRMLNode.h"
 #include "vtkMRMLScene.h"
 
@@ -7,7 +9,6 @@
 #include <QHBoxLayout>
 #include <QSignalBlocker>
 
-#include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
@@ -24,10 +25,8 @@ public:
   QStringList Types;
   bool NoneEnabled = false;
   vtkSmartPointer<vtkMRMLScene> Scene;
-  vtkNew<vtkCallbackCommand> SceneCallback;
-  vtkNew<vtkCallbackCommand> NodeCallback;
-  std::vector<vtkSmartPointer<vtkMRMLNode>> ObservedNodes;
-  std::vector<unsigned long> NodeTags;
+  qMRMLObservations SceneObservations{ &qMRMLNodeComboBoxPrivate::OnSceneEvent, this };
+  qMRMLObservations NodeObservations{ &qMRMLNodeComboBoxPrivate::OnNodeModified, this };
   QString LastEmittedID = QStringLiteral("<unset>");
 
   bool Accepts(vtkMRMLNode* node) const
@@ -42,21 +41,11 @@ public:
     return false;
   }
 
-  void StopObservingNodes()
-  {
-    for (std::size_t i = 0; i < this->ObservedNodes.size(); ++i)
-    {
-      this->ObservedNodes[i]->RemoveObserver(this->NodeTags[i]);
-    }
-    this->ObservedNodes.clear();
-    this->NodeTags.clear();
-  }
-
   // Rebuilds the entries from the scene, keeping the selection when it still exists.
   void Rebuild(vtkMRMLNode* removing = nullptr)
   {
     const QString previous = this->Combo->currentData().toString();
-    this->StopObservingNodes();
+    this->NodeObservations.RemoveAll();
     {
       QSignalBlocker block(this->Combo);
       this->Combo->clear();
@@ -75,8 +64,7 @@ public:
           }
           this->Combo->addItem(QString::fromUtf8(node->GetName() ? node->GetName() : node->GetID()),
             QString::fromUtf8(node->GetID()));
-          this->ObservedNodes.emplace_back(node);
-          this->NodeTags.push_back(node->AddObserver(vtkCommand::ModifiedEvent, this->NodeCallback));
+          this->NodeObservations.Observe(node, vtkCommand::ModifiedEvent);
         }
       }
       int index = this->Combo->findData(previous);
@@ -140,21 +128,10 @@ qMRMLNodeComboBox::qMRMLNodeComboBox(QWidget* parent) : QWidget(parent), d(new q
   d->Combo = new QComboBox(this);
   d->Combo->setSizeAdjustPolicy(QComboBox::AdjustToMinimumContentsLengthWithIcon);
   layout->addWidget(d->Combo);
-  d->SceneCallback->SetClientData(d.get());
-  d->SceneCallback->SetCallback(&qMRMLNodeComboBoxPrivate::OnSceneEvent);
-  d->NodeCallback->SetClientData(d.get());
-  d->NodeCallback->SetCallback(&qMRMLNodeComboBoxPrivate::OnNodeModified);
   connect(d->Combo, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this](int) { d->EmitIfChanged(); });
 }
 
-qMRMLNodeComboBox::~qMRMLNodeComboBox()
-{
-  d->StopObservingNodes();
-  if (d->Scene)
-  {
-    d->Scene->RemoveObserver(d->SceneCallback);
-  }
-}
+qMRMLNodeComboBox::~qMRMLNodeComboBox() = default;
 
 void qMRMLNodeComboBox::setNodeTypes(const QStringList& classNames)
 {
@@ -189,20 +166,14 @@ void qMRMLNodeComboBox::setMRMLScene(vtkMRMLScene* scene)
   {
     return;
   }
-  if (d->Scene)
-  {
-    d->Scene->RemoveObserver(d->SceneCallback);
-  }
+  d->SceneObservations.RemoveAll();
   d->Scene = scene;
-  if (scene)
+  for (unsigned long event : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
+         static_cast<unsigned long>(vtkMRMLScene::NodeAboutToBeRemovedEvent),
+         static_cast<unsigned long>(vtkMRMLScene::EndImportEvent),
+         static_cast<unsigned long>(vtkMRMLScene::EndCloseEvent) })
   {
-    for (unsigned long event : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
-           static_cast<unsigned long>(vtkMRMLScene::NodeAboutToBeRemovedEvent),
-           static_cast<unsigned long>(vtkMRMLScene::EndImportEvent),
-           static_cast<unsigned long>(vtkMRMLScene::EndCloseEvent) })
-    {
-      scene->AddObserver(event, d->SceneCallback);
-    }
+    d->SceneObservations.Observe(scene, event);
   }
   d->Rebuild();
 }

@@ -1,5 +1,7 @@
 #include "qMRMLSliceView.h"
 
+#include "qMRMLObservations.h"
+
 #include "vtkMRMLDisplayNode.h"
 #include "vtkMRMLScalarVolumeNode.h"
 #include "vtkMRMLSegmentationNode.h"
@@ -8,7 +10,6 @@
 #include <QPainter>
 #include <QWheelEvent>
 
-#include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkImageData.h>
 #include <vtkImageReslice.h>
@@ -52,8 +53,7 @@ public:
   vtkSmartPointer<vtkMRMLSegmentationNode> Segmentation;
   qMRMLSliceView::Orientation Orientation = qMRMLSliceView::Axial;
   double Offset = 0.0;
-  vtkNew<vtkCallbackCommand> Callback;
-  std::vector<std::pair<vtkSmartPointer<vtkObject>, unsigned long>> Observations;
+  qMRMLObservations Observations{ &qMRMLSliceViewPrivate::OnModified, this };
 
   // The slice grid: pixel (c, r) centre is Origin + c*Spacing*x - r*Spacing*y + Offset*n.
   double Axes[3][3] = {};
@@ -72,23 +72,12 @@ public:
 
   void Observe()
   {
-    for (auto& o : this->Observations)
+    this->Observations.RemoveAll();
+    this->Observations.Observe(this->Volume, vtkCommand::ModifiedEvent);
+    this->Observations.Observe(this->Segmentation, vtkCommand::ModifiedEvent);
+    if (this->Volume)
     {
-      o.first->RemoveObserver(o.second);
-    }
-    this->Observations.clear();
-    for (vtkObject* object : { static_cast<vtkObject*>(this->Volume.GetPointer()),
-           static_cast<vtkObject*>(this->Segmentation.GetPointer()) })
-    {
-      if (object)
-      {
-        this->Observations.emplace_back(object, object->AddObserver(vtkCommand::ModifiedEvent, this->Callback));
-      }
-    }
-    if (this->Volume && this->Volume->GetDisplayNode())
-    {
-      vtkObject* display = this->Volume->GetDisplayNode();
-      this->Observations.emplace_back(display, display->AddObserver(vtkCommand::ModifiedEvent, this->Callback));
+      this->Observations.Observe(this->Volume->GetDisplayNode(), vtkCommand::ModifiedEvent);
     }
   }
 
@@ -234,18 +223,11 @@ public:
 
 qMRMLSliceView::qMRMLSliceView(QWidget* parent) : QWidget(parent), d(new qMRMLSliceViewPrivate(this))
 {
-  d->Callback->SetClientData(d.get());
-  d->Callback->SetCallback(&qMRMLSliceViewPrivate::OnModified);
   this->setMinimumSize(160, 160);
   this->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Expanding);
 }
 
-qMRMLSliceView::~qMRMLSliceView()
-{
-  d->Volume = nullptr;
-  d->Segmentation = nullptr;
-  d->Observe();
-}
+qMRMLSliceView::~qMRMLSliceView() = default;
 
 vtkMRMLScalarVolumeNode* qMRMLSliceView::volumeNode() const
 {

@@ -1,5 +1,7 @@
 #include "qMRMLThreeDView.h"
 
+#include "qMRMLObservations.h"
+
 #include "vtkMRMLDisplayNode.h"
 #include "vtkMRMLMarkupsFiducialNode.h"
 #include "vtkMRMLModelNode.h"
@@ -11,7 +13,6 @@
 #include <QVTKOpenGLNativeWidget.h>
 
 #include <vtkActor.h>
-#include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCommand.h>
 #include <vtkGeneralTransform.h>
@@ -41,25 +42,10 @@ public:
   vtkNew<vtkGenericOpenGLRenderWindow> Window;
   vtkNew<vtkRenderer> Renderer;
   vtkSmartPointer<vtkMRMLScene> Scene;
-  vtkNew<vtkCallbackCommand> Callback;
+  qMRMLObservations Observations{ &qMRMLThreeDViewPrivate::OnEvent, this };
   std::map<std::string, vtkSmartPointer<vtkActor>> Actors;
-  std::vector<std::pair<vtkSmartPointer<vtkObject>, unsigned long>> Observations;
   QTimer* UpdateTimer = nullptr;
   bool FirstContent = true;
-
-  void Observe(vtkObject* object, unsigned long event)
-  {
-    this->Observations.emplace_back(object, object->AddObserver(event, this->Callback));
-  }
-
-  void StopObserving()
-  {
-    for (auto& o : this->Observations)
-    {
-      o.first->RemoveObserver(o.second);
-    }
-    this->Observations.clear();
-  }
 
   void RequestUpdate()
   {
@@ -115,17 +101,11 @@ public:
 
   void Synchronise()
   {
-    this->StopObserving();
+    this->Observations.RemoveAll();
     std::map<std::string, vtkSmartPointer<vtkActor>> kept;
     if (this->Scene)
     {
-      for (unsigned long e : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
-             static_cast<unsigned long>(vtkMRMLScene::NodeRemovedEvent),
-             static_cast<unsigned long>(vtkMRMLScene::EndImportEvent),
-             static_cast<unsigned long>(vtkMRMLScene::EndCloseEvent) })
-      {
-        this->Observe(this->Scene, e);
-      }
+      this->Observations.ObserveSceneContent(this->Scene);
       for (vtkMRMLNode* n : this->Scene->GetNodesByClass("vtkMRMLModelNode"))
       {
         auto* model = vtkMRMLModelNode::SafeDownCast(n);
@@ -133,12 +113,12 @@ public:
         {
           continue;
         }
-        this->Observe(model, vtkCommand::ModifiedEvent);
-        this->Observe(model, vtkMRMLTransformableNode::TransformModifiedEvent);
+        this->Observations.Observe(model, vtkCommand::ModifiedEvent);
+        this->Observations.Observe(model, vtkMRMLTransformableNode::TransformModifiedEvent);
         vtkMRMLDisplayNode* display = model->GetDisplayNode();
         if (display)
         {
-          this->Observe(display, vtkCommand::ModifiedEvent);
+          this->Observations.Observe(display, vtkCommand::ModifiedEvent);
         }
         vtkSmartPointer<vtkActor> actor = this->ActorFor(model);
         vtkPolyDataMapper::SafeDownCast(actor->GetMapper())->SetInputData(InWorld(model, model->GetPolyData()));
@@ -151,12 +131,12 @@ public:
       for (vtkMRMLNode* n : this->Scene->GetNodesByClass("vtkMRMLMarkupsFiducialNode"))
       {
         auto* markups = vtkMRMLMarkupsFiducialNode::SafeDownCast(n);
-        this->Observe(markups, vtkCommand::ModifiedEvent);
-        this->Observe(markups, vtkMRMLTransformableNode::TransformModifiedEvent);
+        this->Observations.Observe(markups, vtkCommand::ModifiedEvent);
+        this->Observations.Observe(markups, vtkMRMLTransformableNode::TransformModifiedEvent);
         vtkMRMLDisplayNode* display = markups->GetDisplayNode();
         if (display)
         {
-          this->Observe(display, vtkCommand::ModifiedEvent);
+          this->Observations.Observe(display, vtkCommand::ModifiedEvent);
         }
         vtkNew<vtkPoints> points;
         for (int i = 0; i < markups->GetNumberOfControlPoints(); ++i)
@@ -217,8 +197,6 @@ qMRMLThreeDView::qMRMLThreeDView(QWidget* parent) : QWidget(parent), d(new qMRML
   d->Renderer->SetBackground2(0.2, 0.22, 0.35);
   d->Renderer->GradientBackgroundOn();
   layout->addWidget(d->Widget);
-  d->Callback->SetClientData(d.get());
-  d->Callback->SetCallback(&qMRMLThreeDViewPrivate::OnEvent);
   d->UpdateTimer = new QTimer(this);
   d->UpdateTimer->setSingleShot(true);
   d->UpdateTimer->setInterval(0);
@@ -226,10 +204,7 @@ qMRMLThreeDView::qMRMLThreeDView(QWidget* parent) : QWidget(parent), d(new qMRML
   this->setMinimumSize(200, 200);
 }
 
-qMRMLThreeDView::~qMRMLThreeDView()
-{
-  d->StopObserving();
-}
+qMRMLThreeDView::~qMRMLThreeDView() = default;
 
 vtkMRMLScene* qMRMLThreeDView::mrmlScene() const
 {
@@ -238,7 +213,7 @@ vtkMRMLScene* qMRMLThreeDView::mrmlScene() const
 
 void qMRMLThreeDView::setMRMLScene(vtkMRMLScene* scene)
 {
-  d->StopObserving();
+  d->Observations.RemoveAll();
   d->Scene = scene;
   d->FirstContent = true;
   d->Synchronise();

@@ -1,6 +1,7 @@
 #include "qLapNavMainWindow.h"
 
 #include "qLapNavTaskRunner.h"
+#include "qMRMLObservations.h"
 #include "qMRMLDataTreeWidget.h"
 #include "qMRMLNodeComboBox.h"
 #include "qMRMLSliceView.h"
@@ -33,7 +34,6 @@
 #include <QVBoxLayout>
 #include <QWindow>
 
-#include <vtkCallbackCommand.h>
 #include <vtkCommand.h>
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
@@ -49,8 +49,7 @@ const char* RecentFilesKey = "recentScenes";
 struct qLapNavMainWindow::Private
 {
   vtkSmartPointer<vtkMRMLScene> Scene = vtkSmartPointer<vtkMRMLScene>::New();
-  vtkNew<vtkCallbackCommand> ChangeCallback;
-  std::vector<std::pair<vtkSmartPointer<vtkObject>, unsigned long>> Observations;
+  qMRMLObservations Observations{ &Private::OnChange, this };
   bool Dirty = false;
   bool Loading = false;
   QString FileName;
@@ -83,20 +82,12 @@ struct qLapNavMainWindow::Private
   // Any node change makes the scene dirty; observed anew after each load.
   void ObserveForChanges()
   {
-    for (auto& o : this->Observations)
-    {
-      o.first->RemoveObserver(o.second);
-    }
-    this->Observations.clear();
-    for (unsigned long e : { static_cast<unsigned long>(vtkMRMLScene::NodeAddedEvent),
-           static_cast<unsigned long>(vtkMRMLScene::NodeRemovedEvent) })
-    {
-      this->Observations.emplace_back(this->Scene, this->Scene->AddObserver(e, this->ChangeCallback));
-    }
+    this->Observations.RemoveAll();
+    this->Observations.Observe(this->Scene, vtkMRMLScene::NodeAddedEvent);
+    this->Observations.Observe(this->Scene, vtkMRMLScene::NodeRemovedEvent);
     for (int i = 0; i < this->Scene->GetNumberOfNodes(); ++i)
     {
-      vtkMRMLNode* node = this->Scene->GetNthNode(i);
-      this->Observations.emplace_back(node, node->AddObserver(vtkCommand::ModifiedEvent, this->ChangeCallback));
+      this->Observations.Observe(this->Scene->GetNthNode(i), vtkCommand::ModifiedEvent);
     }
   }
 };
@@ -104,8 +95,6 @@ struct qLapNavMainWindow::Private
 qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(new Private)
 {
   this->setWindowTitle(tr("LapNav"));
-  d->ChangeCallback->SetClientData(d.get());
-  d->ChangeCallback->SetCallback(&Private::OnChange);
   d->Question = [this] {
     return QMessageBox::question(this, tr("Unsaved changes"),
       tr("The scene has changes that are not saved. Save them first?"),
@@ -279,10 +268,6 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
 qLapNavMainWindow::~qLapNavMainWindow()
 {
   d->Runner->waitForFinished(60000);
-  for (auto& o : d->Observations)
-  {
-    o.first->RemoveObserver(o.second);
-  }
 }
 
 vtkMRMLScene* qLapNavMainWindow::mrmlScene() const

@@ -1,6 +1,8 @@
 #include "lapnavCLI.h"
 
 #include <algorithm>
+#include <sstream>
+#include <iomanip>
 
 #include <cmath>
 #include <cstdio>
@@ -183,6 +185,13 @@ void Progress::Done()
   }
   this->Finished = true;
 }
+std::string Fixed(double value, int digits)
+{
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << value;
+  return s.str();
+}
+
 namespace
 {
 std::vector<std::vector<Command> (*)()>& CommandGroups()

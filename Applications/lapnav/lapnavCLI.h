@@ -103,6 +103,9 @@ struct Command
   std::function<int(const std::vector<std::string>& args)> Run;
 };
 
+/// `value` with a fixed number of decimals ("1.250"), for the text output.
+std::string Fixed(double value, int digits);
+
 /// Each area's lapnav<Area>Commands.cxx registers its group of commands at
 /// static-initialisation time, so that a new area never edits lapnav.cxx.
 struct CommandGroupRegistration

@@ -33,12 +33,6 @@ namespace cli
 {
 namespace
 {
-std::string Fixed(double value, int digits = 3)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
 
 std::string VectorText(const Eigen::Vector3d& v, int digits = 3)
 {
@@ -345,8 +339,8 @@ int CalibratePivotCommand(const std::vector<std::string>& argv)
                                                   : std::string()));
     out.Line("Tip offset (tool frame, mm):       " + VectorText(r.TipOffset));
     out.Line("Pivot point (reference frame, mm): " + VectorText(r.PivotPoint));
-    out.Line("RMS 3D tip distance " + Fixed(r.RmsDistance) + " mm, RMS per coordinate " + Fixed(r.RmsPerCoordinate) +
-      " mm, maximum " + Fixed(r.MaximumDistance) + " mm");
+    out.Line("RMS 3D tip distance " + Fixed(r.RmsDistance, 3) + " mm, RMS per coordinate " + Fixed(r.RmsPerCoordinate, 3) +
+      " mm, maximum " + Fixed(r.MaximumDistance, 3) + " mm");
     out.Line("Rotation range " + Fixed(r.RotationRangeDegrees, 1) + " degrees, condition number " +
       Fixed(r.ConditionNumber, 1));
     // A pointer pivoting in one divot scatters by a millimetre or so; tens of
@@ -378,7 +372,7 @@ int CalibratePivotCommand(const std::vector<std::string>& argv)
       std::to_string(used) + " of " + std::to_string(poses.size()) + " poses assigned (inlier threshold " +
       Fixed(options.RansacInlierThreshold, 2) + " mm)");
     out.Line("Tip offset (tool frame, mm): " + VectorText(r.TipOffset));
-    out.Line("RMS 3D tip distance " + Fixed(r.RmsDistance) + " mm, RMS per coordinate " + Fixed(r.RmsPerCoordinate) +
+    out.Line("RMS 3D tip distance " + Fixed(r.RmsDistance, 3) + " mm, RMS per coordinate " + Fixed(r.RmsPerCoordinate, 3) +
       " mm, rotation range " + Fixed(r.RotationRangeDegrees, 1) + " degrees");
     // In time order of first contact, as the landmarks were touched.
     std::vector<std::size_t> order(r.PivotPoints.size());
@@ -402,7 +396,7 @@ int CalibratePivotCommand(const std::vector<std::string>& argv)
       std::ostringstream line;
       line << "  " << std::setw(5) << rank + 1 << "  " << std::setw(10) << first[k] << "  " << std::setw(5)
            << r.PosesPerPivot[k] << "  " << std::setw(14) << Fixed(r.RotationRangePerPivot[k], 1) << "  " << std::setw(11)
-           << Fixed(r.RmsDistancePerPivot[k]) << "  " << VectorText(r.PivotPoints[k]);
+           << Fixed(r.RmsDistancePerPivot[k], 3) << "  " << VectorText(r.PivotPoints[k]);
       out.Line(line.str());
       doc["pivotPoints"].push_back({ { "position", VectorJson(r.PivotPoints[k]) }, { "firstPose", first[k] },
         { "poses", r.PosesPerPivot[k] }, { "rotationRangeDegrees", r.RotationRangePerPivot[k] },
@@ -428,7 +422,7 @@ int CalibratePivotCommand(const std::vector<std::string>& argv)
     doc["storedTipOffset"] = VectorJson(storedTip);
     doc["tipOffsetDifference"] = (tip - storedTip).norm();
     out.Line("PLUS configuration " + from + "TipTo" + from + ":   " + VectorText(storedTip) + "  (difference " +
-      Fixed((tip - storedTip).norm()) + " mm)");
+      Fixed((tip - storedTip).norm(), 3) + " mm)");
 #else
     throw Failure("--plus-config needs the tracking library (LapNavTracking), which this build does not have");
 #endif
@@ -552,8 +546,8 @@ void CameraLines(const Output& out, const std::string& title, const cal::CameraM
   {
     d << " " << std::setprecision(6) << v;
   }
-  out.Line(title + "fx " + Fixed(c.Intrinsics(0, 0)) + "  fy " + Fixed(c.Intrinsics(1, 1)) + "  cx " +
-    Fixed(c.Intrinsics(0, 2)) + "  cy " + Fixed(c.Intrinsics(1, 2)) + " px; distortion" + d.str());
+  out.Line(title + "fx " + Fixed(c.Intrinsics(0, 0), 3) + "  fy " + Fixed(c.Intrinsics(1, 1), 3) + "  cx " +
+    Fixed(c.Intrinsics(0, 2), 3) + "  cy " + Fixed(c.Intrinsics(1, 2), 3) + " px; distortion" + d.str());
 }
 
 nlohmann::json CameraJson(const cal::CameraModel& c)
@@ -972,7 +966,7 @@ int CalibrateHandEyeCommand(const std::vector<std::string>& argv)
     std::to_string(markers.size()) + " views");
   MatrixLines(out, "CameraToMarker (X: camera coordinates to marker coordinates, mm):", r.CameraToMarker);
   MatrixLines(out, "BoardToReference (mean over the views):", r.BoardToReference);
-  out.Line("RMS reconstruction error " + Fixed(r.RmsReconstructionError) + " mm (board " +
+  out.Line("RMS reconstruction error " + Fixed(r.RmsReconstructionError, 3) + " mm (board " +
     (boardPoints.empty() ? std::string("square of 100 mm") : "corners") + " through each view's chain)");
   doc["method"] = cal::HandEyeMethodToString(options.Method);
   doc["views"] = markers.size();
@@ -982,7 +976,7 @@ int CalibrateHandEyeCommand(const std::vector<std::string>& argv)
   doc["viewReconstructionErrors"] = r.ViewReconstructionErrors;
   if (!views.empty())
   {
-    out.Line("RMS projection error " + Fixed(r.RmsProjectionError) + " px (board through the tracked chain into each image)");
+    out.Line("RMS projection error " + Fixed(r.RmsProjectionError, 3) + " px (board through the tracked chain into each image)");
     doc["rmsProjectionError"] = r.RmsProjectionError;
     doc["viewProjectionErrors"] = r.ViewProjectionErrors;
   }

@@ -165,12 +165,6 @@ void FillDeformation(vtkMRMLBSplineTransformNode* node, vtkPolyData* poly)
   node->SetDisplacementAt(3, 4, 3, 0.0, 0.0, -3.0);
 }
 
-std::string Fixed(double v, int digits)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
 
 int Demo(const std::vector<std::string>& argv)
 {

@@ -57,12 +57,6 @@ namespace cli
 {
 namespace
 {
-std::string Fixed(double value, int digits = 3)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
 
 std::string Lower(std::string s)
 {

@@ -31,12 +31,6 @@ namespace cli
 {
 namespace
 {
-std::string Fixed(double value, int digits = 3)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
 
 nlohmann::json MatrixJson(const Eigen::Matrix4d& m)
 {
@@ -162,7 +156,7 @@ int RegisterPaired(const std::vector<std::string>& argv)
   doc["pairs"] = nlohmann::json::array();
   out.Line("Paired " + std::to_string(n) + " points by " + vtkSlicerRegistrationLogic::PairingAsString(result.PairedBy) +
     " (" + (options.Algorithm.similarity ? "similarity" : "rigid") + ")");
-  out.Line("FRE " + Fixed(result.Fre) + " mm" +
+  out.Line("FRE " + Fixed(result.Fre, 3) + " mm" +
     (options.Algorithm.similarity ? ", scale " + Fixed(result.Scale, 6) : std::string()));
   out.Line(std::string("  pair  label") + std::string(10, ' ') + "residual (mm)" +
     (result.LeaveOneOutErrors.empty() ? "" : "  left out (mm)"));
@@ -172,12 +166,12 @@ int RegisterPaired(const std::vector<std::string>& argv)
       { "fixedIndex", result.FixedIndices[i] }, { "residual", result.Residuals[i] } };
     std::ostringstream line;
     line << "  " << std::setw(4) << i + 1 << "  " << std::left << std::setw(15) << result.Labels[i] << std::right
-         << std::setw(13) << Fixed(result.Residuals[i]);
+         << std::setw(13) << Fixed(result.Residuals[i], 3);
     if (!result.LeaveOneOutErrors.empty())
     {
       double e = result.LeaveOneOutErrors[i];
       pair["leaveOneOutError"] = std::isfinite(e) ? nlohmann::json(e) : nlohmann::json(nullptr);
-      line << std::setw(16) << (std::isfinite(e) ? Fixed(e) : std::string("-"));
+      line << std::setw(16) << (std::isfinite(e) ? Fixed(e, 3) : std::string("-"));
     }
     if (static_cast<int>(i) == result.WorstPair)
     {
@@ -206,8 +200,8 @@ int RegisterPaired(const std::vector<std::string>& argv)
   doc["fle"] = result.Fle;
   doc["fleEstimated"] = result.FleEstimated;
   doc["expectedFre"] = result.ExpectedFre;
-  out.Line("FLE " + Fixed(result.Fle) + " mm" + (result.FleEstimated ? " (estimated from the FRE)" : " (given)") +
-    ", expected FRE " + Fixed(result.ExpectedFre) + " mm");
+  out.Line("FLE " + Fixed(result.Fle, 3) + " mm" + (result.FleEstimated ? " (estimated from the FRE)" : " (given)") +
+    ", expected FRE " + Fixed(result.ExpectedFre, 3) + " mm");
   doc["targets"] = nlohmann::json::array();
   if (options.Targets)
   {
@@ -215,7 +209,7 @@ int RegisterPaired(const std::vector<std::string>& argv)
     for (size_t i = 0; i < result.ExpectedTre.size(); ++i)
     {
       doc["targets"].push_back({ { "label", result.TargetLabels[i] }, { "expectedTre", result.ExpectedTre[i] } });
-      out.Line("  " + result.TargetLabels[i] + "  " + Fixed(result.ExpectedTre[i]) + " mm");
+      out.Line("  " + result.TargetLabels[i] + "  " + Fixed(result.ExpectedTre[i], 3) + " mm");
     }
   }
   doc["transform"] = MatrixJson(result.Transform);
@@ -323,7 +317,7 @@ int RegisterIcpCommand(const std::vector<std::string>& argv)
   out.Line("ICP " + reg::ToString(options.method) + ": " + std::to_string(result.NumberOfMovingPoints) +
     " moving points onto " + std::to_string(result.NumberOfFixedPoints) + " fixed points" +
     (options.visibleFrom ? " (visible part)" : ""));
-  out.Line("RMS " + Fixed(result.Icp.rms) + " mm over inliers, inlier fraction " + Fixed(result.Icp.inlierFraction) +
+  out.Line("RMS " + Fixed(result.Icp.rms, 3) + " mm over inliers, inlier fraction " + Fixed(result.Icp.inlierFraction, 3) +
     ", " + std::to_string(result.Icp.iterations) + " iterations");
   out.Line("Stopped: " + result.Icp.message);
   MatrixLines(out, result.Icp.transform);

@@ -42,12 +42,6 @@ namespace cli
 {
 namespace
 {
-std::string Fixed(double value, int digits = 1)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
 
 std::vector<double> Numbers(const std::string& text, size_t count, const std::string& option)
 {
@@ -230,14 +224,14 @@ int Finish(vtkMRMLScene* scene, vtkSlicerSegmentationLogic* logic, vtkMRMLSegmen
   if (targets)
   {
     StoreAs(scene, targets, c.OutDir, "Targets.mrk.json");
-    out.Line("Targets (" + std::string(kidney->GetName()) + ", " + Fixed(c.Targets.DepthBelowSurface) + " mm deep, " +
-      Fixed(c.Targets.DistanceFromPoleTip) + " mm from each pole tip; RAS mm) -> Targets.mrk.json:");
+    out.Line("Targets (" + std::string(kidney->GetName()) + ", " + Fixed(c.Targets.DepthBelowSurface, 1) + " mm deep, " +
+      Fixed(c.Targets.DistanceFromPoleTip, 1) + " mm from each pole tip; RAS mm) -> Targets.mrk.json:");
     nlohmann::json targetsJson = nlohmann::json::array();
     for (int n = 0; n < targets->GetNumberOfControlPoints(); ++n)
     {
       double p[3];
       targets->GetNthControlPointPosition(n, p);
-      out.Line("  " + targets->GetNthControlPointLabel(n) + ": " + Fixed(p[0]) + ", " + Fixed(p[1]) + ", " + Fixed(p[2]));
+      out.Line("  " + targets->GetNthControlPointLabel(n) + ": " + Fixed(p[0], 1) + ", " + Fixed(p[1], 1) + ", " + Fixed(p[2], 1));
       targetsJson.push_back({ { "label", targets->GetNthControlPointLabel(n) }, { "position", { p[0], p[1], p[2] } } });
     }
     out.Document()["targets"] = targetsJson;

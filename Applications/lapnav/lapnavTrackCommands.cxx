@@ -41,12 +41,6 @@ extern "C" void OnInterrupt(int)
   Interrupted = true;
 }
 
-std::string Fixed(double value, int digits = 3)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << value;
-  return s.str();
-}
 
 std::string VectorText(const Eigen::Vector3d& v, int digits = 2)
 {
@@ -125,7 +119,7 @@ int TrackInfo(const std::vector<std::string>& argv)
   doc["transforms"] = nlohmann::json::array();
   out.Line("File: " + path);
   out.Line("Frames: " + std::to_string(frames));
-  out.Line("Duration: " + Fixed(duration) + " s (" + Fixed(rate, 2) + " Hz)");
+  out.Line("Duration: " + Fixed(duration, 3) + " s (" + Fixed(rate, 2) + " Hz)");
   out.Line("Transforms:");
   std::size_t valid = 0;
   std::size_t total = 0;
@@ -147,7 +141,7 @@ int TrackInfo(const std::vector<std::string>& argv)
   }
   const double fraction = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
   doc["validFraction"] = fraction;
-  out.Line("Valid fraction (all transforms): " + Fixed(fraction));
+  out.Line("Valid fraction (all transforms): " + Fixed(fraction, 3));
   out.Finish();
   return ExitSuccess;
 }

@@ -54,12 +54,6 @@ namespace cli
 {
 namespace
 {
-std::string Fixed(double v, int digits = 2)
-{
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
 
 std::string Pad(const std::string& s, size_t width)
 {
@@ -497,7 +491,7 @@ int SimulateStudy(const std::vector<std::string>& argv)
   lines.push_back("Simulated study: " + std::to_string(participants) + " participants, seed " + std::to_string(seed) +
     ", " + modelName + ", " + std::to_string(study.Targets.size()) + " targets (4 around each pole, 10 mm deep)");
   lines.push_back("Fiducials: 4 in a 20 mm ring, " + study.IncisionNote);
-  lines.push_back("Noise: pointer FLE " + Fixed(options.Noise.PointerFle) + " mm/axis, landmark identification " +
+  lines.push_back("Noise: pointer FLE " + Fixed(options.Noise.PointerFle, 2) + " mm/axis, landmark identification " +
     Fixed(options.Noise.LandmarkIdentification, 1) + " mm/axis, bending " + Fixed(options.Noise.BendingBias, 1) +
     " mm, slip-off " + Fixed(100 * options.Noise.SlipProbability, 0) + " % per 2 mm (" +
     Fixed(options.Noise.SlipHeight, 1) + " mm), cloth " + (options.Noise.Cloth ? "on" : "off") +
@@ -507,8 +501,8 @@ int SimulateStudy(const std::vector<std::string>& argv)
   lines.push_back(Pad("", 40) + Pad("mean ± SD", 16) + Pad("median", 9) + "[min, max]");
   auto row = [&](const std::string& name, const std::vector<double>& v, const std::string& unit) {
     met::Summary s = met::Summarize(v);
-    lines.push_back(Pad(name + " (" + unit + ")", 40) + Pad(PlusMinus(s), 16) + Pad(Fixed(s.Median), 9) + "[" +
-      Fixed(s.Minimum) + ", " + Fixed(s.Maximum) + "]");
+    lines.push_back(Pad(name + " (" + unit + ")", 40) + Pad(PlusMinus(s), 16) + Pad(Fixed(s.Median, 2), 9) + "[" +
+      Fixed(s.Minimum, 2) + ", " + Fixed(s.Maximum, 2) + "]");
   };
   row("TRE initial alignment (IA)", ia, "mm");
   row("TRE primary registration (ICP)", icp, "mm");
@@ -528,7 +522,7 @@ int SimulateStudy(const std::vector<std::string>& argv)
   lines.push_back("Wilcoxon signed-rank SR < IA (one-sided): W+ = " + Fixed(wilcoxon.Statistic, 1) + ", p = " +
     (wilcoxon.PValue < 1e-4 ? "< 0.0001" : Fixed(wilcoxon.PValue, 4)) + (wilcoxon.Exact ? " (exact)" : ""));
   lines.push_back("TRE increase primary -> secondary: " + std::string(increase.Estimate >= 0 ? "+" : "") +
-    Fixed(increase.Estimate) + " mm, 95 % CI [" + Fixed(increase.Lower) + ", " + Fixed(increase.Upper) +
+    Fixed(increase.Estimate, 2) + " mm, 95 % CI [" + Fixed(increase.Lower, 2) + ", " + Fixed(increase.Upper, 2) +
     "]   (paper: +2.35 mm, 95 % CI [0.47, 4.23])");
   lines.push_back("Surface strokes refused by the workflow (re-traced): " + std::to_string(refused));
   for (const std::string& l : lines)
@@ -569,8 +563,8 @@ int SimulateStudy(const std::vector<std::string>& argv)
       increases.push_back(sr[i] - icp[i]);
     }
     sim::WriteBarPlot((outDir / "study_tre_increase.png").string(),
-      "TRE increase primary -> secondary: " + Fixed(increase.Estimate) + " mm, 95 % CI [" + Fixed(increase.Lower) +
-        ", " + Fixed(increase.Upper) + "]",
+      "TRE increase primary -> secondary: " + Fixed(increase.Estimate, 2) + " mm, 95 % CI [" + Fixed(increase.Lower, 2) +
+        ", " + Fixed(increase.Upper, 2) + "]",
       "participant", "TRE increase (mm)", {}, { { "secondary - primary", increases, red } });
     sim::WriteBarPlot((outDir / "study_tct.png").string(), "Task completion time per step", "participant",
       "TCT (s)", {},
