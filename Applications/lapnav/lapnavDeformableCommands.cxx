@@ -29,27 +29,6 @@ namespace cli
 namespace
 {
 
-vtkMRMLNode* ReadNode(vtkMRMLScene* scene, const std::string& path, const std::vector<std::string>& classes)
-{
-  std::string complaints;
-  for (const std::string& c : classes)
-  {
-    try
-    {
-      vtkSmartPointer<vtkMRMLStorableNode> node = ReadDataFile(path, c);
-      return scene->AddNode(node);
-    }
-    catch (const Failure& e)
-    {
-      if (std::string(e.what()).find("file does not exist") != std::string::npos)
-      {
-        throw;
-      }
-      complaints += (complaints.empty() ? "" : "; ") + std::string(e.what());
-    }
-  }
-  throw Failure(complaints);
-}
 
 def::Correspondence ParseCost(const std::string& name)
 {
@@ -127,14 +106,14 @@ int RegisterFfdCommand(const std::vector<std::string>& argv)
   Output out(args.Flag("json"));
 
   vtkNew<vtkMRMLScene> scene;
-  vtkMRMLNode* moving = ReadNode(scene, movingPath, { "vtkMRMLModelNode", "vtkMRMLMarkupsNode" });
-  vtkMRMLNode* fixed = ReadNode(scene, fixedPath, { "vtkMRMLModelNode" });
+  vtkMRMLNode* moving = ReadIntoScene(scene, movingPath, { "vtkMRMLModelNode", "vtkMRMLMarkupsNode" });
+  vtkMRMLNode* fixed = ReadIntoScene(scene, fixedPath, { "vtkMRMLModelNode" });
   if (args.Has("init"))
   {
     // The initial (rigid) alignment moves the model first; the deformation is
     // computed in the fixed frame after it.
     auto* init = vtkMRMLLinearTransformNode::SafeDownCast(
-      ReadNode(scene, args.Get("init"), { "vtkMRMLLinearTransformNode" }));
+      ReadIntoScene(scene, args.Get("init"), { "vtkMRMLLinearTransformNode" }));
     auto* transformable = vtkMRMLTransformableNode::SafeDownCast(moving);
     if (!init || !transformable || !transformable->SetAndObserveTransformNodeID(init->GetID()))
     {

@@ -57,28 +57,6 @@ void MatrixLines(const Output& out, const Eigen::Matrix4d& m)
   }
 }
 
-// The input as a node in `scene`, read as the first of `classes` that reads it.
-vtkMRMLNode* ReadInto(vtkMRMLScene* scene, const std::string& path, const std::vector<std::string>& classes)
-{
-  std::string complaints;
-  for (const std::string& c : classes)
-  {
-    try
-    {
-      vtkSmartPointer<vtkMRMLStorableNode> node = ReadDataFile(path, c);
-      return scene->AddNode(node);
-    }
-    catch (const Failure& e)
-    {
-      if (std::string(e.what()).find("file does not exist") != std::string::npos)
-      {
-        throw;
-      }
-      complaints += (complaints.empty() ? "" : "; ") + std::string(e.what());
-    }
-  }
-  throw Failure(complaints);
-}
 
 // Forwards the logic's ProgressEvent to the terminal's progress bar.
 struct ProgressForwarder
@@ -126,11 +104,11 @@ int RegisterPaired(const std::vector<std::string>& argv)
   Output out(args.Flag("json"));
 
   vtkNew<vtkMRMLScene> scene;
-  auto* moving = vtkMRMLMarkupsNode::SafeDownCast(ReadInto(scene, movingPath, { "vtkMRMLMarkupsNode" }));
-  auto* fixed = vtkMRMLMarkupsNode::SafeDownCast(ReadInto(scene, fixedPath, { "vtkMRMLMarkupsNode" }));
+  auto* moving = vtkMRMLMarkupsNode::SafeDownCast(ReadIntoScene(scene, movingPath, { "vtkMRMLMarkupsNode" }));
+  auto* fixed = vtkMRMLMarkupsNode::SafeDownCast(ReadIntoScene(scene, fixedPath, { "vtkMRMLMarkupsNode" }));
   if (args.Has("targets"))
   {
-    options.Targets = vtkMRMLMarkupsNode::SafeDownCast(ReadInto(scene, args.Get("targets"), { "vtkMRMLMarkupsNode" }));
+    options.Targets = vtkMRMLMarkupsNode::SafeDownCast(ReadIntoScene(scene, args.Get("targets"), { "vtkMRMLMarkupsNode" }));
   }
   vtkNew<vtkSlicerRegistrationLogic> logic;
   logic->SetMRMLScene(scene);
@@ -286,11 +264,11 @@ int RegisterIcpCommand(const std::vector<std::string>& argv)
   if (args.Has("init"))
   {
     auto* init = vtkMRMLLinearTransformNode::SafeDownCast(
-      ReadInto(scene, args.Get("init"), { "vtkMRMLLinearTransformNode" }));
+      ReadIntoScene(scene, args.Get("init"), { "vtkMRMLLinearTransformNode" }));
     options.initialTransform = reg::FromVtkMatrix(init->GetMatrixTransformToParent());
   }
-  vtkMRMLNode* moving = ReadInto(scene, movingPath, { "vtkMRMLModelNode", "vtkMRMLMarkupsNode" });
-  vtkMRMLNode* fixed = ReadInto(scene, fixedPath, { "vtkMRMLModelNode" });
+  vtkMRMLNode* moving = ReadIntoScene(scene, movingPath, { "vtkMRMLModelNode", "vtkMRMLMarkupsNode" });
+  vtkMRMLNode* fixed = ReadIntoScene(scene, fixedPath, { "vtkMRMLModelNode" });
   vtkNew<vtkSlicerRegistrationLogic> logic;
   logic->SetMRMLScene(scene);
   ProgressForwarder progress(logic, "register icp");

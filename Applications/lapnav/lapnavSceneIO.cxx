@@ -213,5 +213,26 @@ std::string SupportedFormatsText()
   }
   return s.str();
 }
+vtkMRMLNode* ReadIntoScene(vtkMRMLScene* scene, const std::string& path, const std::vector<std::string>& classes)
+{
+  std::string complaints;
+  for (const std::string& c : classes)
+  {
+    try
+    {
+      vtkSmartPointer<vtkMRMLStorableNode> node = ReadDataFile(path, c);
+      return scene->AddNode(node);
+    }
+    catch (const Failure& e)
+    {
+      if (std::string(e.what()).find("file does not exist") != std::string::npos)
+      {
+        throw;
+      }
+      complaints += (complaints.empty() ? "" : "; ") + std::string(e.what());
+    }
+  }
+  throw Failure(complaints);
+}
 } // namespace cli
 } // namespace lapnav

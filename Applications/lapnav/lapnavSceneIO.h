@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+class vtkMRMLNode;
+class vtkMRMLScene;
 class vtkMRMLStorableNode;
 
 namespace lapnav
@@ -22,6 +24,11 @@ vtkSmartPointer<vtkMRMLStorableNode> ReadDataFile(const std::string& path, const
 /// Writes `node` to `path` (atomically) with a storage node that writes
 /// that extension for this node class; throws Failure otherwise.
 void WriteDataFile(vtkMRMLStorableNode* node, const std::string& path);
+
+/// Reads `path` as the first of `classes` whose storage node accepts it and
+/// adds the node to `scene`. A missing file fails at once; otherwise the
+/// Failure lists why each class refused the file.
+vtkMRMLNode* ReadIntoScene(vtkMRMLScene* scene, const std::string& path, const std::vector<std::string>& classes);
 /// Node classes (base classes first) that some storage node writes as `path`.
 std::vector<std::string> NodeClassesWritingTo(const std::string& path);
 /// The extensions each storage node reads and writes, one line each.

@@ -795,55 +795,90 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::P
 
 // --- 2. landmark acquisition ---
 
-int vtkSlicerRegistrationWorkflowLogic::GetNextLandmarkIndex() const
+const vtkSlicerRegistrationWorkflowLogic::OrderedAcquisition&
+vtkSlicerRegistrationWorkflowLogic::LandmarkAcquisitionOrder()
 {
-  vtkMRMLMarkupsFiducialNode* plan = this->GetMarkups(PlannedLandmarksRole());
-  vtkMRMLMarkupsFiducialNode* acquired = this->GetMarkups(AcquiredLandmarksRole());
-  if (!plan || !acquired || this->GetCurrentStep() != LandmarkAcquisition)
+  static const OrderedAcquisition order{ LandmarkAcquisition, PlannedLandmarksRole(), AcquiredLandmarksRole(),
+    "landmark acquisition",
+    "every planned landmark has been acquired; register the initial alignment (or undo the last landmark)",
+    " (tool not seen?)", "acquire landmark", "acquired", "all landmarks acquired" };
+  return order;
+}
+
+const vtkSlicerRegistrationWorkflowLogic::OrderedAcquisition&
+vtkSlicerRegistrationWorkflowLogic::FiducialReacquisitionOrder()
+{
+  static const OrderedAcquisition order{ SecondaryRegistration, StoredFiducialsRole(), ReacquiredFiducialsRole(),
+    "fiducial re-acquisition", "every stored fiducial has been handled; register (or undo)", "",
+    "re-acquire fiducial", "re-acquired", "all handled" };
+  return order;
+}
+
+int vtkSlicerRegistrationWorkflowLogic::GetNextIndex(const OrderedAcquisition& order) const
+{
+  vtkMRMLMarkupsFiducialNode* ordered = this->GetMarkups(order.OrderRole);
+  vtkMRMLMarkupsFiducialNode* recorded = this->GetMarkups(order.RecordRole);
+  if (!ordered || !recorded || this->GetCurrentStep() != order.AcquisitionStep)
   {
     return -1;
   }
-  int n = acquired->GetNumberOfControlPoints();
-  return n < plan->GetNumberOfControlPoints() ? n : -1;
+  int n = recorded->GetNumberOfControlPoints();
+  return n < ordered->GetNumberOfControlPoints() ? n : -1;
+}
+
+std::string vtkSlicerRegistrationWorkflowLogic::GetNextLabel(const OrderedAcquisition& order) const
+{
+  int i = this->GetNextIndex(order);
+  return i < 0 ? std::string() : this->GetMarkups(order.OrderRole)->GetNthControlPointLabel(i);
+}
+
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RecordNextPoint(
+  const OrderedAcquisition& order, const Eigen::Vector3d& trackerPoint, double timestamp)
+{
+  const std::string task = order.Task;
+  std::string problem = this->CheckStep(order.AcquisitionStep, order.Task);
+  if (!problem.empty())
+  {
+    return this->Refuse(problem);
+  }
+  if (this->GetNextIndex(order) < 0)
+  {
+    return this->Refuse(task + ": " + order.Exhausted);
+  }
+  const std::string label = this->GetNextLabel(order);
+  if (!Finite(trackerPoint) || !std::isfinite(timestamp))
+  {
+    return this->Refuse(
+      task + ": the pointer position for '" + label + "' is NaN or infinite" + order.NotSeen);
+  }
+  vtkMRMLMarkupsFiducialNode* recorded = this->GetMarkups(order.RecordRole);
+  problem = this->CheckNotDuplicate(recorded, trackerPoint, label);
+  if (!problem.empty())
+  {
+    return this->Refuse(task + ": " + problem);
+  }
+  this->PushUndo(this->TakeSnapshot(std::string(order.UndoVerb) + " '" + label + "'"));
+  AddPoint(recorded, trackerPoint, label, vtkMRMLMarkupsNode::PositionDefined, timestamp);
+  this->Highlight(this->GetMarkups(order.OrderRole), this->GetNextIndex(order));
+  std::string next = this->GetNextLabel(order);
+  return this->Accept(std::string(order.Done) + " '" + label + "'" +
+    (next.empty() ? std::string("; ") + order.AllDone : "; next '" + next + "'"));
+}
+
+int vtkSlicerRegistrationWorkflowLogic::GetNextLandmarkIndex() const
+{
+  return this->GetNextIndex(LandmarkAcquisitionOrder());
 }
 
 std::string vtkSlicerRegistrationWorkflowLogic::GetNextLandmarkLabel() const
 {
-  int i = this->GetNextLandmarkIndex();
-  return i < 0 ? std::string() : this->GetMarkups(PlannedLandmarksRole())->GetNthControlPointLabel(i);
+  return this->GetNextLabel(LandmarkAcquisitionOrder());
 }
 
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::AcquireLandmark(
   const Eigen::Vector3d& trackerPoint, double timestamp)
 {
-  std::string problem = this->CheckStep(LandmarkAcquisition, "landmark acquisition");
-  if (!problem.empty())
-  {
-    return this->Refuse(problem);
-  }
-  int index = this->GetNextLandmarkIndex();
-  if (index < 0)
-  {
-    return this->Refuse("landmark acquisition: every planned landmark has been acquired; register the initial "
-                        "alignment (or undo the last landmark)");
-  }
-  const std::string label = this->GetNextLandmarkLabel();
-  if (!Finite(trackerPoint) || !std::isfinite(timestamp))
-  {
-    return this->Refuse("landmark acquisition: the pointer position for '" + label +
-      "' is NaN or infinite (tool not seen?)");
-  }
-  vtkMRMLMarkupsFiducialNode* acquired = this->GetMarkups(AcquiredLandmarksRole());
-  problem = this->CheckNotDuplicate(acquired, trackerPoint, label);
-  if (!problem.empty())
-  {
-    return this->Refuse("landmark acquisition: " + problem);
-  }
-  this->PushUndo(this->TakeSnapshot("acquire landmark '" + label + "'"));
-  AddPoint(acquired, trackerPoint, label, vtkMRMLMarkupsNode::PositionDefined, timestamp);
-  this->Highlight(this->GetMarkups(PlannedLandmarksRole()), this->GetNextLandmarkIndex());
-  std::string next = this->GetNextLandmarkLabel();
-  return this->Accept("acquired '" + label + "'" + (next.empty() ? "; all landmarks acquired" : "; next '" + next + "'"));
+  return this->RecordNextPoint(LandmarkAcquisitionOrder(), trackerPoint, timestamp);
 }
 
 std::string vtkSlicerRegistrationWorkflowLogic::ComputeInitialAlignment()
@@ -1178,51 +1213,18 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::S
 
 int vtkSlicerRegistrationWorkflowLogic::GetNextFiducialIndex() const
 {
-  vtkMRMLMarkupsFiducialNode* stored = this->GetMarkups(StoredFiducialsRole());
-  vtkMRMLMarkupsFiducialNode* reacquired = this->GetMarkups(ReacquiredFiducialsRole());
-  if (!stored || !reacquired || this->GetCurrentStep() != SecondaryRegistration)
-  {
-    return -1;
-  }
-  int n = reacquired->GetNumberOfControlPoints();
-  return n < stored->GetNumberOfControlPoints() ? n : -1;
+  return this->GetNextIndex(FiducialReacquisitionOrder());
 }
 
 std::string vtkSlicerRegistrationWorkflowLogic::GetNextFiducialLabel() const
 {
-  int i = this->GetNextFiducialIndex();
-  return i < 0 ? std::string() : this->GetMarkups(StoredFiducialsRole())->GetNthControlPointLabel(i);
+  return this->GetNextLabel(FiducialReacquisitionOrder());
 }
 
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::ReacquireFiducial(
   const Eigen::Vector3d& trackerPoint, double timestamp)
 {
-  std::string problem = this->CheckStep(SecondaryRegistration, "fiducial re-acquisition");
-  if (!problem.empty())
-  {
-    return this->Refuse(problem);
-  }
-  int index = this->GetNextFiducialIndex();
-  if (index < 0)
-  {
-    return this->Refuse("fiducial re-acquisition: every stored fiducial has been handled; register (or undo)");
-  }
-  const std::string label = this->GetNextFiducialLabel();
-  if (!Finite(trackerPoint) || !std::isfinite(timestamp))
-  {
-    return this->Refuse("fiducial re-acquisition: the pointer position for '" + label + "' is NaN or infinite");
-  }
-  vtkMRMLMarkupsFiducialNode* reacquired = this->GetMarkups(ReacquiredFiducialsRole());
-  problem = this->CheckNotDuplicate(reacquired, trackerPoint, label);
-  if (!problem.empty())
-  {
-    return this->Refuse("fiducial re-acquisition: " + problem);
-  }
-  this->PushUndo(this->TakeSnapshot("re-acquire fiducial '" + label + "'"));
-  AddPoint(reacquired, trackerPoint, label, vtkMRMLMarkupsNode::PositionDefined, timestamp);
-  this->Highlight(this->GetMarkups(StoredFiducialsRole()), this->GetNextFiducialIndex());
-  std::string next = this->GetNextFiducialLabel();
-  return this->Accept("re-acquired '" + label + "'" + (next.empty() ? "; all handled" : "; next '" + next + "'"));
+  return this->RecordNextPoint(FiducialReacquisitionOrder(), trackerPoint, timestamp);
 }
 
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::SkipFiducial(double timestamp)

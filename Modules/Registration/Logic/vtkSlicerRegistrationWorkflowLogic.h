@@ -256,6 +256,25 @@ protected:
   /// "" or why `points` are degenerate (duplicates, collinear).
   std::string CheckConfiguration(const lapnav::registration::Points& points, const std::vector<std::string>& labels,
     const std::string& what) const;
+  /// The two point-by-point acquisitions in a given order (landmarks against
+  /// the plan, fiducials against the stored ones): what differs between them.
+  struct OrderedAcquisition
+  {
+    Step AcquisitionStep;
+    const char* OrderRole;  ///< the list whose order is followed
+    const char* RecordRole; ///< the list the points are recorded into
+    const char* Task;       ///< "landmark acquisition"
+    const char* Exhausted;  ///< the refusal once every point is handled
+    const char* NotSeen;    ///< added to the refusal of a NaN position
+    const char* UndoVerb;   ///< "acquire landmark"
+    const char* Done;       ///< "acquired"
+    const char* AllDone;    ///< "all landmarks acquired"
+  };
+  static const OrderedAcquisition& LandmarkAcquisitionOrder();
+  static const OrderedAcquisition& FiducialReacquisitionOrder();
+  int GetNextIndex(const OrderedAcquisition& order) const;
+  std::string GetNextLabel(const OrderedAcquisition& order) const;
+  Result RecordNextPoint(const OrderedAcquisition& order, const Eigen::Vector3d& trackerPoint, double timestamp);
   std::string CheckNotDuplicate(vtkMRMLMarkupsFiducialNode* list, const Eigen::Vector3d& point,
     const std::string& label) const;
   void Highlight(vtkMRMLMarkupsFiducialNode* list, int index);

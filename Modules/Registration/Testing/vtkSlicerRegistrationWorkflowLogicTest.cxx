@@ -3,6 +3,7 @@
 // Fitzpatrick prediction of the secondary registration's error, resuming from
 // a saved scene, exact undo, and every bad input refused with the state unchanged.
 #include "vtkSlicerRegistrationWorkflowLogic.h"
+#include "RegistrationTestData.h"
 
 #include "FiducialErrors.h"
 #include "RegistrationVtk.h"
@@ -36,38 +37,12 @@ using Workflow = vtkSlicerRegistrationWorkflowLogic;
 
 namespace
 {
-// A closed UV ellipsoid with outward triangles: a kidney-sized phantom (mm).
+// A closed UV ellipsoid with outward triangles, a kidney-sized stand-in (semi-axes in mm).
 reg::Surface Ellipsoid(double a = 30.0, double b = 25.0, double c = 55.0, int rings = 30, int segments = 48)
 {
-  reg::Surface s;
-  const double pi = 3.14159265358979323846;
-  s.points.push_back({ 0, 0, c });
-  for (int i = 1; i < rings; ++i)
-  {
-    double theta = pi * i / rings;
-    for (int j = 0; j < segments; ++j)
-    {
-      double phi = 2 * pi * j / segments;
-      s.points.push_back({ a * std::sin(theta) * std::cos(phi), b * std::sin(theta) * std::sin(phi), c * std::cos(theta) });
-    }
-  }
-  s.points.push_back({ 0, 0, -c });
-  const int south = static_cast<int>(s.points.size()) - 1;
-  auto at = [&](int ring, int seg) { return 1 + (ring - 1) * segments + (seg % segments); };
-  for (int j = 0; j < segments; ++j)
-  {
-    s.triangles.push_back({ 0, at(1, j), at(1, j + 1) });
-    s.triangles.push_back({ south, at(rings - 1, j + 1), at(rings - 1, j) });
-  }
-  for (int i = 1; i < rings - 1; ++i)
-  {
-    for (int j = 0; j < segments; ++j)
-    {
-      s.triangles.push_back({ at(i, j), at(i + 1, j), at(i + 1, j + 1) });
-      s.triangles.push_back({ at(i, j), at(i + 1, j + 1), at(i, j + 1) });
-    }
-  }
-  return s;
+  return regtest::UvSurface(rings, segments, [&](double theta, double phi) {
+    return Eigen::Vector3d(a * std::sin(theta) * std::cos(phi), b * std::sin(theta) * std::sin(phi), c * std::cos(theta));
+  });
 }
 
 vtkSmartPointer<vtkPolyData> ToPolyData(const reg::Surface& s)
