@@ -4,7 +4,7 @@ file(GLOB LAPNAV_WIDGET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/q*
 add_library(LapNavWidgets STATIC ${LAPNAV_WIDGET_SOURCES})
 target_include_directories(LapNavWidgets PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(LapNavWidgets
-  PUBLIC LapNavMRML Qt5::Widgets
+  PUBLIC LapNavMRML LapNavTracking Qt5::Widgets
   PRIVATE VTK::GUISupportQt VTK::RenderingOpenGL2 VTK::RenderingCore VTK::FiltersSources VTK::FiltersGeneral
     VTK::FiltersCore VTK::InteractionStyle VTK::RenderingFreeType)
 vtk_module_autoinit(TARGETS LapNavWidgets MODULES VTK::GUISupportQt VTK::RenderingOpenGL2 VTK::InteractionStyle

@@ -1,5 +1,6 @@
 #include "qMRMLTransformSliders.h"
 
+#include "TrackedToolSource.h"
 #include "vtkMRMLLinearTransformNode.h"
 
 #include <QComboBox>
@@ -10,6 +11,7 @@
 #include <QPushButton>
 #include <QSignalBlocker>
 #include <QSlider>
+#include <QTimer>
 #include <QVBoxLayout>
 
 #include <vtkCamera.h>
@@ -47,6 +49,16 @@ void FromArray(const Matrix& a, vtkMatrix4x4* m)
     m->SetElement(i / 4, i % 4, a[i]);
   }
 }
+
+Matrix FromEigen(const Eigen::Matrix4d& e)
+{
+  Matrix a;
+  for (int i = 0; i < 16; ++i)
+  {
+    a[i] = e(i / 4, i % 4);
+  }
+  return a;
+}
 } // namespace
 
 class qMRMLTransformSlidersPrivate
@@ -72,6 +84,50 @@ public:
   QPushButton* UndoButton = nullptr;
   QPushButton* RedoButton = nullptr;
   QPushButton* ResetButton = nullptr;
+
+  lapnav::tracking::TrackedToolSource* Source = nullptr;
+  QString ToolName;
+  bool PickedUp = false;
+  Matrix PickUpStart{};      ///< the node's matrix when picked up
+  vtkNew<vtkMatrix4x4> BodyStartInverse; ///< the body's pose then, inverted
+  QString Status;
+  QTimer* PickUpTimer = nullptr;
+  QPushButton* PickUpButton = nullptr;
+  QLabel* PickUpLabel = nullptr;
+
+  /// The body's newest valid pose, or null with Status saying why not.
+  bool BodyPose(vtkMatrix4x4* pose)
+  {
+    if (!this->Source)
+    {
+      this->Status = QObject::tr("No tracker connected");
+      return false;
+    }
+    const std::optional<lapnav::tracking::ToolPose> latest = this->Source->LatestPose(this->ToolName.toStdString());
+    if (!latest || !latest->Valid)
+    {
+      this->Status = QObject::tr("%1 is not visible").arg(this->ToolName);
+      return false;
+    }
+    FromArray(FromEigen(latest->Matrix), pose);
+    return true;
+  }
+
+  void ShowPickUp()
+  {
+    QSignalBlocker block(this->PickUpButton);
+    this->PickUpButton->setChecked(this->PickedUp);
+    this->PickUpButton->setEnabled(this->Source != nullptr && this->Node != nullptr);
+    this->PickUpLabel->setText(this->Status);
+    for (QSlider* slider : this->Sliders)
+    {
+      slider->setEnabled(!this->PickedUp);
+    }
+    for (QDoubleSpinBox* box : this->Boxes)
+    {
+      box->setEnabled(!this->PickedUp);
+    }
+  }
 
   // Columns: the frame's axes in parent coordinates.
   void FrameAxes(double axes[3][3]) const
@@ -238,7 +294,32 @@ qMRMLTransformSliders::qMRMLTransformSliders(QWidget* parent)
   buttons->addWidget(d->RedoButton);
   buttons->addWidget(d->ResetButton);
   layout->addLayout(buttons);
+
+  auto* pickUpRow = new QHBoxLayout;
+  d->PickUpButton = new QPushButton(tr("Pick up with tracked tool"), this);
+  d->PickUpButton->setCheckable(true);
+  d->PickUpButton->setObjectName(QStringLiteral("pickUp"));
+  d->PickUpLabel = new QLabel(this);
+  d->PickUpLabel->setWordWrap(true);
+  pickUpRow->addWidget(d->PickUpButton);
+  pickUpRow->addWidget(d->PickUpLabel, 1);
+  layout->addLayout(pickUpRow);
   layout->addStretch(1);
+  d->PickUpTimer = new QTimer(this);
+  d->PickUpTimer->setInterval(33);
+  connect(d->PickUpTimer, &QTimer::timeout, this, &qMRMLTransformSliders::updatePickUp);
+  connect(d->PickUpButton, &QPushButton::toggled, this, [this](bool on) {
+    if (on)
+    {
+      this->pickUp();
+    }
+    else
+    {
+      this->release();
+    }
+  });
+  d->Status = tr("No tracker connected");
+  d->ShowPickUp();
   connect(d->UndoButton, &QPushButton::clicked, this, &qMRMLTransformSliders::undo);
   connect(d->RedoButton, &QPushButton::clicked, this, &qMRMLTransformSliders::redo);
   connect(d->ResetButton, &QPushButton::clicked, this, &qMRMLTransformSliders::reset);
@@ -262,6 +343,7 @@ void qMRMLTransformSliders::setMRMLTransformNode(vtkMRMLLinearTransformNode* nod
   {
     return;
   }
+  this->release();
   d->Node = node;
   d->UndoStack.clear();
   d->RedoStack.clear();
@@ -276,6 +358,7 @@ void qMRMLTransformSliders::setMRMLTransformNode(vtkMRMLLinearTransformNode* nod
   }
   d->ShowValues();
   d->UpdateButtons();
+  d->ShowPickUp();
   this->setEnabled(node != nullptr);
 }
 
@@ -386,6 +469,7 @@ void qMRMLTransformSliders::reset()
   {
     return;
   }
+  this->release();
   this->commit();
   if (d->Current() == d->Original)
   {
@@ -399,6 +483,7 @@ void qMRMLTransformSliders::reset()
 
 void qMRMLTransformSliders::undo()
 {
+  this->release();
   this->commit();
   if (!d->Node || d->UndoStack.empty())
   {
@@ -432,4 +517,99 @@ bool qMRMLTransformSliders::canUndo() const
 bool qMRMLTransformSliders::canRedo() const
 {
   return !d->RedoStack.empty();
+}
+
+void qMRMLTransformSliders::setTrackedToolSource(lapnav::tracking::TrackedToolSource* source, const QString& transformName)
+{
+  this->release();
+  d->Source = source;
+  d->ToolName = transformName;
+  d->Status = source ? tr("Ready to follow %1").arg(transformName) : tr("No tracker connected");
+  d->ShowPickUp();
+}
+
+bool qMRMLTransformSliders::isPickedUp() const
+{
+  return d->PickedUp;
+}
+
+QString qMRMLTransformSliders::pickUpStatus() const
+{
+  return d->Status;
+}
+
+void qMRMLTransformSliders::setPickUpRate(double hertz)
+{
+  if (hertz > 0.0)
+  {
+    d->PickUpTimer->setInterval(static_cast<int>(std::lround(1000.0 / hertz)));
+  }
+}
+
+bool qMRMLTransformSliders::pickUp()
+{
+  if (d->PickedUp)
+  {
+    return true;
+  }
+  vtkNew<vtkMatrix4x4> body;
+  if (!d->Node)
+  {
+    d->Status = tr("No transform to move");
+  }
+  else if (d->BodyPose(body))
+  {
+    this->commit();
+    vtkMatrix4x4::Invert(body, d->BodyStartInverse);
+    d->PickUpStart = d->Current();
+    d->PickedUp = true;
+    d->Status = tr("Following %1").arg(d->ToolName);
+    d->PickUpTimer->start();
+  }
+  d->ShowPickUp();
+  return d->PickedUp;
+}
+
+void qMRMLTransformSliders::updatePickUp()
+{
+  if (!d->PickedUp || !d->Node)
+  {
+    return;
+  }
+  vtkNew<vtkMatrix4x4> body, relative, start, result;
+  if (!d->BodyPose(body))
+  {
+    d->ShowPickUp();
+    return;
+  }
+  d->Status = tr("Following %1").arg(d->ToolName);
+  vtkMatrix4x4::Multiply4x4(body, d->BodyStartInverse, relative);
+  FromArray(d->PickUpStart, start);
+  vtkMatrix4x4::Multiply4x4(relative, start, result);
+  d->Node->SetMatrixTransformToParent(result);
+  d->GestureStart = d->Current();
+  d->ShowPickUp();
+  emit this->transformChanged();
+}
+
+void qMRMLTransformSliders::release()
+{
+  if (!d->PickedUp)
+  {
+    return;
+  }
+  d->PickUpTimer->stop();
+  d->PickedUp = false;
+  if (d->Node && d->Current() != d->PickUpStart)
+  {
+    d->UndoStack.push_back(d->PickUpStart);
+    d->RedoStack.clear();
+  }
+  if (d->Node)
+  {
+    d->GestureStart = d->Current();
+  }
+  d->Status = d->Source ? tr("Ready to follow %1").arg(d->ToolName) : tr("No tracker connected");
+  d->UpdateButtons();
+  d->ShowPickUp();
 }

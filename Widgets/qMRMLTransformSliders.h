@@ -7,6 +7,13 @@
 // entry) commits the change to the undo stack and returns the slider to 0.
 // The sliders act in the transform node's parent coordinates (RAS when the
 // node has no parent); rotations turn about a centre point in those coordinates.
+//
+// Pick-up mode: the model follows a tracked rigid body (a pointer or a
+// reference held by the surgeon), as if picked up by it -- each update sets
+// M = B(t) B(t0)^-1 M(t0), B the body's pose, so the model keeps its pose
+// relative to the body from the moment it was picked up. The body's poses are
+// read in the node's parent frame (the tracker frame is the world frame, as in
+// the registration workflow). Releasing commits one undo step.
 #ifndef qMRMLTransformSliders_h
 #define qMRMLTransformSliders_h
 
@@ -18,6 +25,13 @@ class vtkCamera;
 class vtkMatrix4x4;
 class vtkMRMLLinearTransformNode;
 class qMRMLTransformSlidersPrivate;
+namespace lapnav
+{
+namespace tracking
+{
+class TrackedToolSource;
+}
+} // namespace lapnav
 
 class qMRMLTransformSliders : public QWidget
 {
@@ -49,6 +63,15 @@ public:
   bool canUndo() const;
   bool canRedo() const;
 
+  /// The tracked body that drives the pick-up mode (not owned; null disables
+  /// it) and its transform name ("PointerToTracker").
+  void setTrackedToolSource(lapnav::tracking::TrackedToolSource* source, const QString& transformName);
+  bool isPickedUp() const;
+  /// What the pick-up mode is doing or why it cannot ("Following PointerToTracker", ...).
+  QString pickUpStatus() const;
+  /// How often (Hz) the body's pose is read while picked up.
+  void setPickUpRate(double hertz);
+
 public slots:
   void setMRMLTransformNode(vtkMRMLLinearTransformNode* node);
   void setCoordinateFrame(CoordinateFrame frame);
@@ -61,6 +84,14 @@ public slots:
   void reset();
   void undo();
   void redo();
+  /// Starts following the tracked body; false (status says why) without a
+  /// node, a source or a valid pose of the body.
+  bool pickUp();
+  /// Reads the body's newest pose and moves the node (called by the timer;
+  /// public for tests). An invisible body leaves the node where it is.
+  void updatePickUp();
+  /// Stops following; the whole pick-up becomes one undo step.
+  void release();
 
 signals:
   /// The node's matrix was changed by this panel.

@@ -1,3 +1,4 @@
+#include "TrackedToolSource.h"
 #include "qMRMLDataTreeWidget.h"
 #include "qMRMLNodeComboBox.h"
 #include "qMRMLThreeDView.h"
@@ -10,7 +11,9 @@
 #include "vtkMRMLScene.h"
 
 #include <QComboBox>
+#include <QPushButton>
 #include <QSignalSpy>
+#include <QTest>
 #include <QSlider>
 #include <QTreeWidget>
 #include <QTreeWidgetItem>
@@ -24,7 +27,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
+#include <map>
 
 namespace
 {
@@ -55,6 +61,48 @@ void ExpectPoint(vtkMatrix4x4* m, const double in[3], double x, double y, double
   EXPECT_NEAR(out[0], x, 1e-9) << what;
   EXPECT_NEAR(out[1], y, 1e-9) << what;
   EXPECT_NEAR(out[2], z, 1e-9) << what;
+}
+/// A tracker whose poses the test sets.
+class FakeTracker : public lapnav::tracking::TrackedToolSource
+{
+public:
+  std::map<std::string, lapnav::tracking::ToolPose> Poses;
+  void Set(const std::string& name, const Eigen::Isometry3d& pose, bool valid = true)
+  {
+    lapnav::tracking::ToolPose p;
+    p.Name = name;
+    p.Matrix = pose.matrix();
+    p.Valid = valid;
+    this->Poses[name] = p;
+  }
+  std::string Description() const override { return "fake"; }
+  std::optional<lapnav::tracking::ToolPose> LatestPose(const std::string& name) const override
+  {
+    auto found = this->Poses.find(name);
+    if (found == this->Poses.end())
+    {
+      return std::nullopt;
+    }
+    return found->second;
+  }
+  std::vector<std::string> TransformNames() const override
+  {
+    std::vector<std::string> names;
+    for (const auto& entry : this->Poses)
+    {
+      names.push_back(entry.first);
+    }
+    return names;
+  }
+  bool IsConnected() const override { return true; }
+};
+
+Eigen::Isometry3d Pose(double angleDegrees, const Eigen::Vector3d& axis, const Eigen::Vector3d& translation)
+{
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::AngleAxisd(angleDegrees * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+  pose.translation() = translation;
+  return pose;
 }
 } // namespace
 
@@ -138,6 +186,83 @@ TEST(TransformSliders, RasSlidersTranslateRotateAndUndo)
   ExpectPoint(transform->GetMatrixTransformToParent(), right, 5, 0, 0, "reset to the original");
   sliders.undo();
   ExpectPoint(transform->GetMatrixTransformToParent(), right, 15, 0, 0, "reset is undoable");
+}
+
+TEST(TransformSliders, PickUpFollowsTheTrackedBodyAndUndoesAsOneStep)
+{
+  vtkNew<vtkMRMLScene> scene;
+  auto* transform =
+    vtkMRMLLinearTransformNode::SafeDownCast(scene->AddNewNodeByClass("vtkMRMLLinearTransformNode", "T"));
+  // The model starts 20 mm right of the origin, the body somewhere else.
+  vtkNew<vtkMatrix4x4> initial;
+  initial->SetElement(0, 3, 20.0);
+  transform->SetMatrixTransformToParent(initial);
+  qMRMLTransformSliders sliders;
+  sliders.setMRMLTransformNode(transform);
+
+  // No tracker: refused, with the reason shown.
+  EXPECT_FALSE(sliders.pickUp());
+  EXPECT_TRUE(sliders.pickUpStatus().contains("No tracker")) << sliders.pickUpStatus().toStdString();
+  FakeTracker tracker;
+  sliders.setTrackedToolSource(&tracker, "PointerToTracker");
+  // The body not seen yet: refused.
+  EXPECT_FALSE(sliders.pickUp());
+  EXPECT_TRUE(sliders.pickUpStatus().contains("not visible")) << sliders.pickUpStatus().toStdString();
+
+  const Eigen::Isometry3d bodyStart = Pose(30.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(-50, 10, 5));
+  tracker.Set("PointerToTracker", bodyStart);
+  auto* button = sliders.findChild<QPushButton*>("pickUp");
+  ASSERT_NE(button, nullptr);
+  button->click(); // through the real button
+  ASSERT_TRUE(sliders.isPickedUp()) << sliders.pickUpStatus().toStdString();
+
+  // The body turns 90 degrees about IS through its own origin and moves 5 mm
+  // anterior: the model, held rigidly, moves with it.
+  const Eigen::Isometry3d motion = Pose(90.0, Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0, 5, 0));
+  const Eigen::Isometry3d bodyMoved = bodyStart * motion;
+  tracker.Set("PointerToTracker", bodyMoved);
+  sliders.updatePickUp();
+  Eigen::Isometry3d modelStart = Eigen::Isometry3d::Identity();
+  modelStart.translation() = Eigen::Vector3d(20, 0, 0);
+  const Eigen::Matrix4d expected = (bodyMoved * bodyStart.inverse() * modelStart).matrix();
+  for (int i = 0; i < 4; ++i)
+  {
+    for (int j = 0; j < 4; ++j)
+    {
+      EXPECT_NEAR(transform->GetMatrixTransformToParent()->GetElement(i, j), expected(i, j), 1e-9) << i << "," << j;
+    }
+  }
+  // The model keeps its pose relative to the body.
+  const Eigen::Vector3d inBody = bodyStart.inverse() * Eigen::Vector3d(20, 0, 0);
+  const double origin[3] = { 0, 0, 0 };
+  const Eigen::Vector3d held = bodyMoved * inBody;
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, held.x(), held.y(), held.z(), "held by the body");
+
+  // Out of view: the model stays where it was.
+  tracker.Set("PointerToTracker", Eigen::Isometry3d::Identity(), false);
+  sliders.updatePickUp();
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, held.x(), held.y(), held.z(), "body not visible");
+  EXPECT_TRUE(sliders.pickUpStatus().contains("not visible"));
+
+  // The timer drives the updates while picked up.
+  tracker.Set("PointerToTracker", bodyStart);
+  sliders.setPickUpRate(200.0);
+  QTest::qWait(100);
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, 20, 0, 0, "timer update back to the start");
+  tracker.Set("PointerToTracker", bodyMoved);
+  QTest::qWait(100);
+
+  button->click();
+  EXPECT_FALSE(sliders.isPickedUp());
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, held.x(), held.y(), held.z(), "released");
+  // Released: further body motion does nothing, and one undo restores the start.
+  tracker.Set("PointerToTracker", bodyStart);
+  QTest::qWait(50);
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, held.x(), held.y(), held.z(), "after release");
+  ASSERT_TRUE(sliders.canUndo());
+  sliders.undo();
+  ExpectPoint(transform->GetMatrixTransformToParent(), origin, 20, 0, 0, "undo the whole pick-up");
+  EXPECT_FALSE(sliders.canUndo());
 }
 
 TEST(TransformSliders, ViewFrameFollowsTheCamera)
