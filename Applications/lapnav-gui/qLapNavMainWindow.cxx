@@ -1,5 +1,6 @@
 #include "qLapNavMainWindow.h"
 
+#include "OpenIGTLinkClient.h"
 #include "qLapNavTaskRunner.h"
 #include "qMRMLObservations.h"
 #include "qMRMLDataTreeWidget.h"
@@ -23,6 +24,8 @@
 #include <QDockWidget>
 #include <QFileDialog>
 #include <QFileInfo>
+#include <QFormLayout>
+#include <QInputDialog>
 #include <QLabel>
 #include <QMenuBar>
 #include <QProgressBar>
@@ -31,6 +34,7 @@
 #include <QSplitter>
 #include <QStackedWidget>
 #include <QStatusBar>
+#include <QTimer>
 #include <QVBoxLayout>
 #include <QWindow>
 
@@ -38,6 +42,7 @@
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
 
+#include <stdexcept>
 #include <vector>
 
 namespace
@@ -66,6 +71,41 @@ struct qLapNavMainWindow::Private
   qLapNavTaskRunner* Runner = nullptr;
   QProgressBar* Progress = nullptr;
   QMenu* RecentMenu = nullptr;
+
+  std::unique_ptr<lapnav::tracking::OpenIGTLinkClient> Client;
+  lapnav::tracking::TrackedToolSource* Tracker = nullptr;
+  QComboBox* PickUpTool = nullptr;
+  QLabel* TrackerLabel = nullptr;
+  QTimer* TrackerTimer = nullptr;
+
+  QString TrackerStatus() const
+  {
+    if (!this->Tracker)
+    {
+      return QObject::tr("Tracker: not connected");
+    }
+    return QObject::tr("Tracker: %1 (%2)")
+      .arg(QString::fromStdString(this->Tracker->Description()),
+        this->Tracker->IsConnected() ? QObject::tr("connected") : QObject::tr("waiting for the server"));
+  }
+
+  // The tools seen so far, offered for the pick-up; what was typed is kept.
+  void RefreshTracker()
+  {
+    this->TrackerLabel->setText(this->TrackerStatus());
+    if (!this->Tracker)
+    {
+      return;
+    }
+    for (const std::string& name : this->Tracker->TransformNames())
+    {
+      const QString tool = QString::fromStdString(name);
+      if (this->PickUpTool->findText(tool) < 0)
+      {
+        this->PickUpTool->addItem(tool);
+      }
+    }
+  }
 
   std::function<QMessageBox::StandardButton()> Question;
   std::function<void(const QString&)> ReportError;
@@ -138,6 +178,15 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   d->Alignment = new qMRMLTransformSliders(alignmentPage);
   d->Alignment->setViewCamera(d->View->camera());
   alignmentLayout->addWidget(d->Alignment, 1);
+  auto* pickUpForm = new QFormLayout;
+  d->PickUpTool = new QComboBox(alignmentPage);
+  d->PickUpTool->setEditable(true);
+  d->PickUpTool->addItem(QStringLiteral("PointerToTracker"));
+  d->PickUpTool->setToolTip(tr("The tracked rigid body that picks up the model"));
+  pickUpForm->addRow(tr("Pick-up tool:"), d->PickUpTool);
+  alignmentLayout->addLayout(pickUpForm);
+  connect(d->PickUpTool, &QComboBox::currentTextChanged, this,
+    [this](const QString& name) { d->Alignment->setTrackedToolSource(d->Tracker, name); });
   d->Registration = new qSlicerRegistrationModuleWidget(d->Panels);
   for (auto page : { std::make_pair(QStringLiteral("Data"), static_cast<QWidget*>(d->Data)),
          std::make_pair(QStringLiteral("Alignment"), alignmentPage),
@@ -235,6 +284,33 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   }, QKeySequence::SaveAs);
   file->addSeparator();
   file->addAction(tr("&Quit"), this, &QWidget::close, QKeySequence::Quit);
+  QMenu* tracking = this->menuBar()->addMenu(tr("&Tracking"));
+  tracking->addAction(tr("&Connect to OpenIGTLink server..."), this, [this] {
+    bool ok = false;
+    const QString address = QInputDialog::getText(this, tr("Connect to tracker"),
+      tr("OpenIGTLink server (PLUS), host:port"), QLineEdit::Normal, QStringLiteral("127.0.0.1:18944"), &ok);
+    if (!ok)
+    {
+      return;
+    }
+    const int colon = address.lastIndexOf(':');
+    bool portOk = false;
+    const int port = colon > 0 ? address.mid(colon + 1).toInt(&portOk) : 18944;
+    if (colon > 0 && !portOk)
+    {
+      d->ReportError(tr("'%1' is not host:port").arg(address));
+      return;
+    }
+    this->connectTracker(colon > 0 ? address.left(colon) : address, port);
+  });
+  tracking->addAction(tr("&Disconnect"), this, &qLapNavMainWindow::disconnectTracker);
+  d->TrackerLabel = new QLabel(this);
+  this->statusBar()->addPermanentWidget(d->TrackerLabel);
+  d->TrackerTimer = new QTimer(this);
+  d->TrackerTimer->setInterval(500);
+  connect(d->TrackerTimer, &QTimer::timeout, this, [this] { d->RefreshTracker(); });
+  d->TrackerTimer->start();
+  d->RefreshTracker();
   QMenu* edit = this->menuBar()->addMenu(tr("&Edit"));
   QAction* undo = edit->addAction(tr("&Undo alignment"), d->Alignment, &qMRMLTransformSliders::undo, QKeySequence::Undo);
   QAction* redo = edit->addAction(tr("&Redo alignment"), d->Alignment, &qMRMLTransformSliders::redo, QKeySequence::Redo);
@@ -268,6 +344,63 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
 qLapNavMainWindow::~qLapNavMainWindow()
 {
   d->Runner->waitForFinished(60000);
+  this->setTrackedToolSource(nullptr);
+}
+
+bool qLapNavMainWindow::connectTracker(const QString& host, int port)
+{
+  lapnav::tracking::OpenIGTLinkClientOptions options;
+  options.Host = host.toStdString();
+  options.Port = port;
+  std::unique_ptr<lapnav::tracking::OpenIGTLinkClient> client;
+  try
+  {
+    client = std::make_unique<lapnav::tracking::OpenIGTLinkClient>(options);
+  }
+  catch (const std::exception& e)
+  {
+    d->ReportError(tr("Cannot connect to the tracker: %1").arg(QString::fromStdString(e.what())));
+    return false;
+  }
+  client->Start();
+  this->setTrackedToolSource(client.get());
+  d->Client = std::move(client);
+  d->RefreshTracker();
+  return true;
+}
+
+void qLapNavMainWindow::disconnectTracker()
+{
+  this->setTrackedToolSource(nullptr);
+}
+
+void qLapNavMainWindow::setTrackedToolSource(lapnav::tracking::TrackedToolSource* source)
+{
+  // The panels let go of the old source before it is destroyed.
+  d->Alignment->setTrackedToolSource(source, d->PickUpTool->currentText());
+  d->Tracker = source;
+  if (d->Client && d->Client.get() != source)
+  {
+    d->Client->Stop();
+    d->Client.reset();
+  }
+  d->RefreshTracker();
+}
+
+lapnav::tracking::TrackedToolSource* qLapNavMainWindow::trackedToolSource() const
+{
+  return d->Tracker;
+}
+
+void qLapNavMainWindow::setPickUpToolName(const QString& transformName)
+{
+  d->PickUpTool->setCurrentText(transformName);
+  d->Alignment->setTrackedToolSource(d->Tracker, transformName);
+}
+
+QString qLapNavMainWindow::trackerStatus() const
+{
+  return d->TrackerStatus();
 }
 
 vtkMRMLScene* qLapNavMainWindow::mrmlScene() const

@@ -18,6 +18,13 @@ class qMRMLSliceView;
 class qMRMLThreeDView;
 class qMRMLTransformSliders;
 class qSlicerRegistrationModuleWidget;
+namespace lapnav
+{
+namespace tracking
+{
+class TrackedToolSource;
+}
+} // namespace lapnav
 
 class qLapNavMainWindow : public QMainWindow
 {
@@ -54,6 +61,19 @@ public:
   bool saveScene(const QString& fileName);
   /// Renders the whole window (views included) into a PNG.
   bool saveScreenshot(const QString& fileName);
+
+  /// Connects to an OpenIGTLink tracking server (PLUS) on its own thread; the
+  /// panels that read tracked tools (the alignment's pick-up mode, the
+  /// registration workflow) use it. False (error reported) for a bad address.
+  bool connectTracker(const QString& host, int port);
+  void disconnectTracker();
+  /// The tracker the panels read (not owned when set here; tests give a fake).
+  void setTrackedToolSource(lapnav::tracking::TrackedToolSource* source);
+  lapnav::tracking::TrackedToolSource* trackedToolSource() const;
+  /// The tool whose pose picks up the aligned model ("PointerToTracker").
+  void setPickUpToolName(const QString& transformName);
+  /// "Tracker: not connected", "Tracker: OpenIGTLink 127.0.0.1:18944 (connected)".
+  QString trackerStatus() const;
 
 public slots:
   void selectModule(const QString& name);

@@ -1,6 +1,7 @@
 #include "qLapNavMainWindow.h"
 
 #include "MRMLTestUtilities.h"
+#include "OpenIGTLinkPoseServer.h"
 #include "qLapNavTaskRunner.h"
 #include "qMRMLDataTreeWidget.h"
 #include "qMRMLSliceView.h"
@@ -22,6 +23,7 @@
 #include <QComboBox>
 #include <QImage>
 #include <QSettings>
+#include <QTest>
 #include <QTimer>
 
 #include <vtkDataArray.h>
@@ -30,6 +32,8 @@
 #include <vtkPointData.h>
 #include <vtkNew.h>
 #include <vtkSphereSource.h>
+
+#include <Eigen/LU>
 
 #include <gtest/gtest.h>
 
@@ -274,6 +278,86 @@ TEST_F(MainWindow, EventLoopRunsDuringALongTask)
   EXPECT_EQ(outcome, QString()) << outcome.toStdString();
   EXPECT_GE(ticks.load(), 10);
   EXPECT_FALSE(reported.empty());
+}
+
+// The OR path end to end: a PLUS-like OpenIGTLink server on loopback, the
+// window's client, and the alignment's pick-up mode moving the model.
+TEST_F(MainWindow, TrackedPointerPicksUpTheModelOverOpenIGTLink)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  EXPECT_TRUE(w.Main.trackerStatus().contains("not connected")) << w.Main.trackerStatus().toStdString();
+  EXPECT_FALSE(w.Main.connectTracker("127.0.0.1", 0)); // not a port
+  ASSERT_EQ(w.Errors.size(), 1);
+  EXPECT_TRUE(w.Errors[0].contains("port")) << w.Errors[0].toStdString();
+
+  lapnav::tracking::OpenIGTLinkPoseServerOptions serverOptions;
+  serverOptions.Port = 0; // any free port, 127.0.0.1 only
+  lapnav::tracking::OpenIGTLinkPoseServer server(serverOptions);
+  ASSERT_TRUE(w.Main.connectTracker("127.0.0.1", server.Port()));
+  ASSERT_TRUE(server.WaitForClient(10.0));
+  w.Main.setPickUpToolName("PointerToTracker");
+  // Every element below is exact in the float32 of a TRANSFORM message.
+  lapnav::tracking::ToolPose pointer;
+  pointer.Name = "PointerToTracker";
+  pointer.Valid = true;
+  pointer.Matrix << 1, 0, 0, -40, 0, 1, 0, 10, 0, 0, 1, 5, 0, 0, 0, 1;
+  auto waitForPose = [&](const Eigen::Matrix4d& expected) {
+    for (int i = 0; i < 500; ++i)
+    {
+      auto* source = w.Main.trackedToolSource();
+      auto seen = source ? source->LatestPose("PointerToTracker") : std::nullopt;
+      if (seen && seen->Matrix == expected)
+      {
+        return true;
+      }
+      QTest::qWait(10);
+    }
+    return false;
+  };
+  server.SendPose(pointer);
+  ASSERT_TRUE(waitForPose(pointer.Matrix));
+  EXPECT_TRUE(w.Main.trackerStatus().contains("127.0.0.1")) << w.Main.trackerStatus().toStdString();
+  EXPECT_TRUE(w.Main.trackerStatus().contains("(connected)")) << w.Main.trackerStatus().toStdString();
+
+  auto* transform = vtkMRMLLinearTransformNode::SafeDownCast(w.Main.mrmlScene()->GetFirstNodeByName("ModelToTracker"));
+  ASSERT_EQ(w.Main.alignmentPanel()->mrmlTransformNode(), transform);
+  ASSERT_TRUE(w.Main.alignmentPanel()->pickUp()) << w.Main.alignmentPanel()->pickUpStatus().toStdString();
+  // The pointer turns 90 degrees about its own z axis and moves 7 mm up.
+  Eigen::Matrix4d motion;
+  motion << 0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1, 7, 0, 0, 0, 1;
+  const Eigen::Matrix4d start = pointer.Matrix;
+  pointer.Matrix = start * motion;
+  server.SendPose(pointer);
+  ASSERT_TRUE(waitForPose(pointer.Matrix));
+  w.Main.alignmentPanel()->updatePickUp();
+  const Eigen::Matrix4d expected = pointer.Matrix * start.inverse(); // the model started at identity
+  for (int i = 0; i < 4; ++i)
+  {
+    for (int j = 0; j < 4; ++j)
+    {
+      EXPECT_NEAR(transform->GetMatrixTransformToParent()->GetElement(i, j), expected(i, j), 1e-9) << i << "," << j;
+    }
+  }
+  EXPECT_TRUE(w.Main.hasUnsavedChanges());
+  w.Main.alignmentPanel()->release();
+  ASSERT_TRUE(w.Main.alignmentPanel()->canUndo());
+  w.Main.alignmentPanel()->undo();
+  EXPECT_NEAR(transform->GetMatrixTransformToParent()->GetElement(0, 3), 0.0, 1e-12);
+
+  // The server going away is shown, and the window lets go of the client.
+  server.Stop();
+  bool lost = false;
+  for (int i = 0; i < 500 && !lost; ++i)
+  {
+    QTest::qWait(10);
+    lost = w.Main.trackerStatus().contains("waiting");
+  }
+  EXPECT_TRUE(lost) << w.Main.trackerStatus().toStdString();
+  w.Main.disconnectTracker();
+  EXPECT_EQ(w.Main.trackedToolSource(), nullptr);
 }
 
 TEST_F(MainWindow, ScreenshotShowsTheModel)
