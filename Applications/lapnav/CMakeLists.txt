@@ -11,7 +11,7 @@ target_compile_definitions(lapnav PRIVATE LAPNAV_VERSION="${PROJECT_VERSION}"
 target_link_libraries(lapnav PRIVATE LapNavMRML nlohmann_json::nlohmann_json)
 # Every module logic and algorithm library that exists is linked in.
 foreach(lib LapNavRegistrationModuleLogic LapNavSegmentationModuleLogic LapNavTrackingModuleLogic
-    LapNavCalibrationModuleLogic LapNavOverlayModuleLogic LapNavMetrics LapNavDeformable LapNavSegmentation LapNavTracking
+    LapNavCalibrationModuleLogic LapNavOverlayModuleLogic LapNavReconstructionModuleLogic LapNavMetrics LapNavDeformable LapNavSegmentation LapNavTracking
     LapNavCalibration LapNavReconstruction LapNavProjection LapNavPictures LapNavSimulation)
   if(TARGET ${lib})
     target_link_libraries(lapnav PRIVATE ${lib})

@@ -8,9 +8,11 @@
 #include "lapnavSceneIO.h"
 
 #include "vtkSlicerOverlayLogic.h"
+#include "vtkSlicerReconstructionLogic.h"
 
 #include "CameraModel.h"
 #include "OffScreenPicture.h"
+#include "PlusSequenceFile.h"
 #include "Overlay.h"
 #include "PointCloudFilters.h"
 #include "ProjectedError.h"
@@ -44,7 +46,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 namespace cal = lapnav::calibration;
@@ -278,135 +282,385 @@ void WriteCloudPicture(const rec::ColouredPoints& cloud, const Eigen::Matrix4d& 
   pictures::WritePng(window, path);
 }
 
+/// One stereo pair named on the command line or in a --pairs list.
+struct PairSpec
+{
+  std::string Left;
+  std::string Right;
+  std::string Mask;
+  std::string Pose;
+  double Time = std::numeric_limits<double>::quiet_NaN();
+};
+
+double ParseSeconds(const std::string& text, const std::string& where)
+{
+  char* end = nullptr;
+  const double t = std::strtod(text.c_str(), &end);
+  if (text.empty() || !end || *end != '\0' || !std::isfinite(t))
+  {
+    throw Failure(where + ": time '" + text + "' is not a number of seconds");
+  }
+  return t;
+}
+
+/// `LEFT RIGHT [pose=FILE] [time=SECONDS] [mask=FILE]` per line, paths
+/// relative to the list's folder; `#` comments and blank lines skipped.
+std::vector<PairSpec> ReadPairList(const std::string& path)
+{
+  RequireFile(path, "pair list");
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  const auto resolve = [&folder](const std::string& file) {
+    const std::filesystem::path p(file);
+    return p.is_absolute() ? file : (folder / p).string();
+  };
+  std::ifstream in(path);
+  std::vector<PairSpec> pairs;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line))
+  {
+    ++number;
+    const std::string where = "pair list '" + path + "' line " + std::to_string(number);
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos)
+    {
+      line.erase(hash);
+    }
+    std::istringstream fields(line);
+    std::vector<std::string> words;
+    std::string word;
+    while (fields >> word)
+    {
+      words.push_back(word);
+    }
+    if (words.empty())
+    {
+      continue;
+    }
+    if (words.size() < 2)
+    {
+      throw Failure(where + ": expected 'LEFT RIGHT [pose=FILE] [time=SECONDS] [mask=FILE]'");
+    }
+    PairSpec pair;
+    pair.Left = resolve(words[0]);
+    pair.Right = resolve(words[1]);
+    for (std::size_t i = 2; i < words.size(); ++i)
+    {
+      const std::size_t eq = words[i].find('=');
+      const std::string key = eq == std::string::npos ? words[i] : words[i].substr(0, eq);
+      const std::string value = eq == std::string::npos ? std::string() : words[i].substr(eq + 1);
+      if (key == "pose" && !value.empty())
+      {
+        pair.Pose = resolve(value);
+      }
+      else if (key == "mask" && !value.empty())
+      {
+        pair.Mask = resolve(value);
+      }
+      else if (key == "time")
+      {
+        pair.Time = ParseSeconds(value, where);
+      }
+      else
+      {
+        throw Failure(where + ": unknown field '" + words[i] + "' (expected pose=, time= or mask=)");
+      }
+    }
+    pairs.push_back(pair);
+    if (pairs.size() > 10000)
+    {
+      throw Failure("pair list '" + path + "' has more than 10000 pairs");
+    }
+  }
+  if (pairs.empty())
+  {
+    throw Failure("pair list '" + path + "' names no stereo pair");
+  }
+  return pairs;
+}
+
+/// The camera's MarkerToTracker poses of a PLUS sequence file, by transform
+/// name (`tool`, or the file's only transform); frames whose status is not OK
+/// are left out, so they count as missing tracking.
+std::vector<rec::TimedPose> ReadTrackedPoses(const std::string& path, const std::string& tool, std::string* used)
+{
+  RequireFile(path, "tracking sequence");
+  tracking::PlusSequence sequence;
+  try
+  {
+    sequence = tracking::ReadPlusSequence(path);
+  }
+  catch (const std::exception& e)
+  {
+    throw Failure(std::string("cannot read the tracking sequence: ") + e.what());
+  }
+  std::string names;
+  for (const auto& entry : sequence.Transforms)
+  {
+    names += (names.empty() ? "" : ", ") + entry.first;
+  }
+  std::string name = tool;
+  if (name.empty())
+  {
+    if (sequence.Transforms.size() != 1)
+    {
+      throw UsageError("the tracking sequence holds " + std::to_string(sequence.Transforms.size()) +
+        " transforms (" + names + "): choose one with --tool");
+    }
+    name = sequence.Transforms.begin()->first;
+  }
+  const auto it = sequence.Transforms.find(name);
+  if (it == sequence.Transforms.end())
+  {
+    throw Failure("the tracking sequence '" + path + "' has no transform '" + name + "' (it has " + names + ")");
+  }
+  std::vector<rec::TimedPose> poses;
+  for (std::size_t i = 0; i < it->second.size(); ++i)
+  {
+    if (it->second[i].Valid)
+    {
+      poses.push_back({ sequence.Timestamps[i], it->second[i].Matrix });
+    }
+  }
+  if (used)
+  {
+    *used = name;
+  }
+  return poses;
+}
+
 int Reconstruct(const std::vector<std::string>& argv)
 {
   Arguments args(argv,
-    { "left", "right", "calib", "mask", "camera-pose", "hand-eye", "out", "method", "matcher", "num-disparities",
-      "block-size", "uniqueness", "min-depth", "max-depth", "step", "voxel", "outlier-neighbours", "outlier-sd",
-      "smooth", "picture" },
+    { "left", "right", "pairs", "calib", "mask", "camera-pose", "time", "tracking", "tool", "tracking-tolerance",
+      "hand-eye", "out", "method", "matcher", "num-disparities", "block-size", "uniqueness", "min-depth", "max-depth",
+      "step", "voxel", "outlier-neighbours", "outlier-sd", "smooth", "picture" },
     { "json", "no-outliers" });
   RequireNoPositionals(args);
-  const std::string leftPath = args.Required("left");
-  const std::string rightPath = args.Required("right");
   const std::string calibPath = args.Required("calib");
   const std::string outPath = args.Required("out");
-  rec::ReconstructionOptions options;
+  vtkSlicerReconstructionLogic::Options options;
+  rec::ReconstructionOptions& reconstruction = options.Reconstruction;
   const std::string method = args.Get("method", "midpoint");
   if (method == "midpoint")
   {
-    options.Triangulation = rec::TriangulationMethod::Midpoint;
+    reconstruction.Triangulation = rec::TriangulationMethod::Midpoint;
   }
   else if (method == "opencv")
   {
-    options.Triangulation = rec::TriangulationMethod::OpenCV;
+    reconstruction.Triangulation = rec::TriangulationMethod::OpenCV;
   }
   else
   {
     throw UsageError("option --method expects midpoint or opencv, not '" + method + "'");
   }
-  options.Disparity.Method = ParseDisparityMethod(args.Get("matcher", "sgbm"));
-  options.Disparity.NumDisparities = args.GetInt("num-disparities", 64);
-  options.Disparity.BlockSize = args.GetInt("block-size", 5);
-  options.Disparity.UniquenessRatio = args.GetInt("uniqueness", 10);
-  options.MinimumDepth = args.GetDouble("min-depth", 1.0);
-  options.MaximumDepth = args.GetDouble("max-depth", 500.0);
-  options.Step = args.GetInt("step", 1);
-  rec::CloudFilterOptions filter;
+  reconstruction.Disparity.Method = ParseDisparityMethod(args.Get("matcher", "sgbm3"));
+  reconstruction.Disparity.NumDisparities = args.GetInt("num-disparities", 64);
+  reconstruction.Disparity.BlockSize = args.GetInt("block-size", 5);
+  reconstruction.Disparity.UniquenessRatio = args.GetInt("uniqueness", 10);
+  reconstruction.MinimumDepth = args.GetDouble("min-depth", 1.0);
+  reconstruction.MaximumDepth = args.GetDouble("max-depth", 500.0);
+  reconstruction.Step = args.GetInt("step", 1);
+  rec::CloudFilterOptions& filter = options.Filter;
   filter.VoxelSize = args.GetDouble("voxel", 1.0);
   filter.RemoveOutliers = !args.Flag("no-outliers");
   filter.Outliers.Neighbours = args.GetInt("outlier-neighbours", 16);
   filter.Outliers.StandardDeviations = args.GetDouble("outlier-sd", 2.0);
   filter.SmoothingNeighbours = args.GetInt("smooth", 0);
+  options.TrackingTolerance = args.GetDouble("tracking-tolerance", 0.020);
+  options.OutputName = std::filesystem::path(outPath).stem().string();
   Output out(args.Flag("json"));
 
-  const cal::StereoCalibration stereo = ReadStereo(calibPath);
-  const rec::Image left = ReadImageArg(leftPath, "left image");
-  const rec::Image right = ReadImageArg(rightPath, "right image");
-  const rec::Image mask = args.Has("mask") ? ReadImageArg(args.Get("mask"), "mask", 1) : rec::Image();
-  // Camera pose: CameraToTracker, or MarkerToTracker composed with the hand-eye CameraToMarker.
-  Eigen::Matrix4d cameraToWorld = Eigen::Matrix4d::Identity();
-  if (args.Has("camera-pose"))
+  // The pairs: --left/--right given together (in order), or a --pairs list.
+  std::vector<PairSpec> pairs;
+  const std::vector<std::string> lefts = args.GetAll("left");
+  const std::vector<std::string> rights = args.GetAll("right");
+  if (args.Has("pairs"))
   {
-    cameraToWorld = ReadPose(args.Get("camera-pose"));
+    if (!lefts.empty() || !rights.empty())
+    {
+      throw UsageError("give either --pairs or --left/--right, not both");
+    }
+    pairs = ReadPairList(args.Get("pairs"));
   }
+  else
+  {
+    if (lefts.empty())
+    {
+      throw UsageError("option --left is required (or --pairs)");
+    }
+    if (lefts.size() != rights.size())
+    {
+      throw UsageError("give one --right per --left (" + std::to_string(lefts.size()) + " --left, " +
+        std::to_string(rights.size()) + " --right)");
+    }
+    for (std::size_t i = 0; i < lefts.size(); ++i)
+    {
+      pairs.push_back({ lefts[i], rights[i], std::string(), std::string(), std::numeric_limits<double>::quiet_NaN() });
+    }
+  }
+  // --camera-pose, --mask and --time: one for all pairs or one per pair.
+  const auto distribute = [&pairs](const std::vector<std::string>& values, const std::string& option,
+                            const std::function<void(PairSpec&, const std::string&)>& set) {
+    if (values.empty())
+    {
+      return;
+    }
+    if (values.size() != 1 && values.size() != pairs.size())
+    {
+      throw UsageError("give one --" + option + " for all pairs or one per pair (" + std::to_string(values.size()) +
+        " for " + std::to_string(pairs.size()) + " pairs)");
+    }
+    for (std::size_t i = 0; i < pairs.size(); ++i)
+    {
+      set(pairs[i], values.size() == 1 ? values[0] : values[i]);
+    }
+  };
+  distribute(args.GetAll("camera-pose"), "camera-pose", [](PairSpec& p, const std::string& v) { p.Pose = v; });
+  distribute(args.GetAll("mask"), "mask", [](PairSpec& p, const std::string& v) { p.Mask = v; });
+  distribute(args.GetAll("time"), "time",
+    [](PairSpec& p, const std::string& v) { p.Time = ParseSeconds(v, "option --time"); });
+
+  std::string toolName;
+  if (args.Has("tracking"))
+  {
+    options.TrackedPoses = ReadTrackedPoses(args.Get("tracking"), args.Get("tool"), &toolName);
+    for (std::size_t i = 0; i < pairs.size(); ++i)
+    {
+      if (!std::isfinite(pairs[i].Time))
+      {
+        throw UsageError("with --tracking every pair needs a time (--time or time= in the pair list); pair " +
+          std::to_string(i + 1) + " has none");
+      }
+      if (!pairs[i].Pose.empty())
+      {
+        throw UsageError("with --tracking the camera poses come from the sequence: drop --camera-pose / pose=");
+      }
+    }
+  }
+  else if (args.Has("tool"))
+  {
+    throw UsageError("option --tool needs --tracking");
+  }
+
+  const cal::StereoCalibration stereo = ReadStereo(calibPath);
   if (args.Has("hand-eye"))
   {
-    cameraToWorld = rec::CameraToTracker(cameraToWorld, ReadPose(args.Get("hand-eye")));
+    // The poses are then MarkerToTracker: CameraToTracker = MarkerToTracker * CameraToMarker.
+    options.CameraToMarker = ReadPose(args.Get("hand-eye"));
+  }
+  std::vector<vtkSlicerReconstructionLogic::Frame> frames;
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+  {
+    vtkSlicerReconstructionLogic::Frame frame;
+    frame.Name = std::filesystem::path(pairs[i].Left).filename().string();
+    frame.Left = ReadImageArg(pairs[i].Left, "left image");
+    frame.Right = ReadImageArg(pairs[i].Right, "right image");
+    if (!pairs[i].Mask.empty())
+    {
+      frame.Mask = ReadImageArg(pairs[i].Mask, "mask", 1);
+    }
+    if (!pairs[i].Pose.empty())
+    {
+      frame.Pose = ReadPose(pairs[i].Pose);
+    }
+    frame.Time = pairs[i].Time;
+    frames.push_back(std::move(frame));
   }
 
+  vtkNew<vtkMRMLScene> scene;
+  vtkNew<vtkSlicerReconstructionLogic> logic;
   Progress bar("reconstruct");
-  options.Progress = [&bar](double f, const std::string& stage) { bar.Update(0.8 * f, stage); };
-  const rec::StereoRectification rig(stereo, left.Width, left.Height, options.RectificationAlpha);
-  if (left.Width != right.Width || left.Height != right.Height)
-  {
-    throw Failure("stereo image sizes differ: left " + std::to_string(left.Width) + "x" + std::to_string(left.Height) +
-      ", right " + std::to_string(right.Width) + "x" + std::to_string(right.Height));
-  }
-  const rec::StereoPatch patch = rec::ReconstructStereoPair(rig, left, right, mask, options);
-  bar.Update(0.85, "filtering");
-  const rec::ColouredPoints placed = rec::TransformCloud(rec::ToCloud(patch), cameraToWorld);
-  const rec::ColouredPoints cloud = rec::FilterCloud(placed, filter);
+  vtkNew<vtkCallbackCommand> forward;
+  forward->SetClientData(&bar);
+  forward->SetCallback([](vtkObject*, unsigned long, void* client, void* call) {
+    static_cast<Progress*>(client)->Update(*static_cast<double*>(call));
+  });
+  logic->AddObserver(vtkCommand::ProgressEvent, forward);
+  const vtkSlicerReconstructionLogic::Result result = logic->Reconstruct(scene, stereo, frames, options);
   bar.Done();
-  if (cloud.Positions.empty())
-  {
-    throw Failure("no point left after the depth limits and filtering (" + std::to_string(patch.ValidDisparities) +
-      " valid disparities)");
-  }
+  WriteDataFile(result.Node, outPath);
 
-  vtkNew<vtkPoints> points;
-  vtkNew<vtkUnsignedCharArray> colours;
-  colours->SetNumberOfComponents(3);
-  colours->SetName(vtkMRMLPointCloudNode::GetColorArrayName());
-  for (std::size_t i = 0; i < cloud.Positions.size(); ++i)
-  {
-    points->InsertNextPoint(cloud.Positions[i].data());
-    colours->InsertNextTuple3(cloud.PointColours[i][0], cloud.PointColours[i][1], cloud.PointColours[i][2]);
-  }
-  vtkNew<vtkMRMLPointCloudNode> node;
-  node->SetName(std::filesystem::path(outPath).stem().string().c_str());
-  node->SetPoints(points);
-  node->SetColors(colours);
-  WriteDataFile(node, outPath);
-
+  auto& doc = out.Document();
+  doc["calibration"] = calibPath;
+  doc["baseline"] = stereo.Baseline();
+  doc["rectifiedFocal"] = result.RectifiedFocal;
+  doc["imageSize"] = { frames.front().Left.Width, frames.front().Left.Height };
+  doc["triangulation"] = method;
+  doc["frames"] = nlohmann::json::array();
+  int maskPixels = 0;
+  int validDisparities = 0;
   std::vector<double> depths;
-  for (const Eigen::Vector3d& p : patch.PointsInCamera)
+  out.Line("Stereo pairs " + std::to_string(frames.front().Left.Width) + "x" +
+    std::to_string(frames.front().Left.Height) + ", baseline " + Fixed(stereo.Baseline(), 2) +
+    " mm, rectified focal length " + Fixed(result.RectifiedFocal, 1) + " px");
+  for (std::size_t i = 0; i < result.Frames.size(); ++i)
   {
-    depths.push_back(p.z());
+    const vtkSlicerReconstructionLogic::FrameReport& f = result.Frames[i];
+    nlohmann::json j = { { "name", f.Name }, { "left", pairs[i].Left }, { "right", pairs[i].Right }, { "used", f.Used } };
+    if (std::isfinite(f.TrackingGap))
+    {
+      j["trackingGap"] = f.TrackingGap;
+    }
+    const std::string gap =
+      std::isfinite(f.TrackingGap) ? ", tracking " + Fixed(1000.0 * f.TrackingGap, 1) + " ms away" : std::string();
+    if (!f.Used)
+    {
+      j["skipped"] = f.Skipped;
+      out.Line("Frame " + std::to_string(i + 1) + " (" + f.Name + "): skipped, " + f.Skipped);
+    }
+    else
+    {
+      j["maskPixels"] = f.MaskPixels;
+      j["validDisparities"] = f.ValidDisparities;
+      j["points"] = f.Points;
+      j["medianDepth"] = f.MedianDepth;
+      maskPixels += f.MaskPixels;
+      validDisparities += f.ValidDisparities;
+      depths.push_back(f.MedianDepth);
+      out.Line("Frame " + std::to_string(i + 1) + " (" + f.Name + "): matched " + std::to_string(f.ValidDisparities) +
+        " of " + std::to_string(f.MaskPixels) + (frames[i].Mask.Empty() ? " pixels" : " organ pixels") + " (" +
+        Fixed(100.0 * f.ValidDisparities / std::max(1, f.MaskPixels), 1) + " %), " + std::to_string(f.Points) +
+        " points within " + Fixed(reconstruction.MinimumDepth, 0) + "-" + Fixed(reconstruction.MaximumDepth, 0) +
+        " mm, median depth " + Fixed(f.MedianDepth, 1) + " mm" + gap);
+    }
+    doc["frames"].push_back(j);
   }
   std::sort(depths.begin(), depths.end());
   const double medianDepth = depths.empty() ? 0.0 : depths[depths.size() / 2];
-  auto& doc = out.Document();
-  doc["left"] = leftPath;
-  doc["right"] = rightPath;
-  doc["calibration"] = calibPath;
-  doc["baseline"] = stereo.Baseline();
-  doc["rectifiedFocal"] = rig.Focal();
-  doc["imageSize"] = { left.Width, left.Height };
-  doc["maskPixels"] = patch.MaskPixels;
-  doc["validDisparities"] = patch.ValidDisparities;
-  doc["outsideDepthLimits"] = patch.OutsideDepthLimits;
-  doc["patchPoints"] = patch.PointsInCamera.size();
-  doc["points"] = cloud.Positions.size();
+  // The single-pair fields of earlier versions, now totals over the used frames.
+  if (pairs.size() == 1)
+  {
+    doc["left"] = pairs[0].Left;
+    doc["right"] = pairs[0].Right;
+  }
+  if (!toolName.empty())
+  {
+    doc["tracking"] = args.Get("tracking");
+    doc["tool"] = toolName;
+    doc["trackingTolerance"] = options.TrackingTolerance;
+  }
+  doc["usedFrames"] = result.UsedFrames;
+  doc["skippedFrames"] = result.SkippedFrames;
+  doc["maskPixels"] = maskPixels;
+  doc["validDisparities"] = validDisparities;
+  doc["patchPoints"] = result.CompositePoints;
+  doc["points"] = result.FilteredPoints;
   doc["medianDepth"] = medianDepth;
-  doc["triangulation"] = method;
   doc["output"] = outPath;
-  out.Line("Stereo pair " + std::to_string(left.Width) + "x" + std::to_string(left.Height) + ", baseline " +
-    Fixed(stereo.Baseline(), 2) + " mm, rectified focal length " + Fixed(rig.Focal(), 1) + " px");
-  out.Line("Matched " + std::to_string(patch.ValidDisparities) + " of " + std::to_string(patch.MaskPixels) +
-    (mask.Empty() ? " pixels" : " organ pixels") + " (" +
-    Fixed(100.0 * patch.ValidDisparities / std::max(1, patch.MaskPixels), 1) + " %), " +
-    std::to_string(patch.PointsInCamera.size()) + " points within " + Fixed(options.MinimumDepth, 0) + "-" +
-    Fixed(options.MaximumDepth, 0) + " mm (" + method + " triangulation), median depth " + Fixed(medianDepth, 1) +
-    " mm");
+  out.Line("Composited " + std::to_string(result.UsedFrames) + " of " + std::to_string(result.Frames.size()) +
+    " frames (" + std::to_string(result.SkippedFrames) + " skipped" +
+    (toolName.empty() ? std::string() : ", tracking " + toolName + " within " +
+      Fixed(1000.0 * options.TrackingTolerance, 0) + " ms") + "): " + std::to_string(result.CompositePoints) +
+    " points in tracker coordinates");
   out.Line("After filtering (voxel " + Fixed(filter.VoxelSize, 2) + " mm" +
-    (filter.RemoveOutliers ? ", outlier removal" : "") +
-    (filter.SmoothingNeighbours > 0 ? ", smoothing" : "") + "): " + std::to_string(cloud.Positions.size()) +
-    " points");
+    (filter.RemoveOutliers ? ", outlier removal" : "") + (filter.SmoothingNeighbours > 0 ? ", smoothing" : "") +
+    "): " + std::to_string(result.FilteredPoints) + " points");
   doc["expectedDepthError"] = nlohmann::json::array();
   std::string curve = "Expected depth error for 0.5 px disparity error:";
   for (double z : { 25.0, 50.0, 75.0, 100.0, 150.0, 200.0 })
   {
-    const double e = rec::ExpectedDepthError(z, rig.Focal(), rig.Baseline(), 0.5);
+    const double e = rec::ExpectedDepthError(z, result.RectifiedFocal, result.Baseline, 0.5);
     doc["expectedDepthError"].push_back({ { "depth", z }, { "error", e } });
     curve += " " + Fixed(z, 0) + " mm: " + Fixed(e, 2) + ";";
   }
@@ -414,6 +668,30 @@ int Reconstruct(const std::vector<std::string>& argv)
   out.Line("Wrote " + outPath);
   if (args.Has("picture"))
   {
+    rec::ColouredPoints cloud;
+    vtkPoints* points = result.Node->GetPoints();
+    vtkUnsignedCharArray* colours = result.Node->GetColors();
+    for (vtkIdType i = 0; points && i < points->GetNumberOfPoints(); ++i)
+    {
+      double p[3];
+      points->GetPoint(i, p);
+      cloud.Positions.emplace_back(p[0], p[1], p[2]);
+      if (colours)
+      {
+        cloud.PointColours.push_back({ static_cast<std::uint8_t>(colours->GetValue(3 * i)),
+          static_cast<std::uint8_t>(colours->GetValue(3 * i + 1)), static_cast<std::uint8_t>(colours->GetValue(3 * i + 2)) });
+      }
+    }
+    // Seen from near the first used frame's camera.
+    Eigen::Matrix4d cameraToWorld = Eigen::Matrix4d::Identity();
+    for (const vtkSlicerReconstructionLogic::FrameReport& f : result.Frames)
+    {
+      if (f.Used)
+      {
+        cameraToWorld = f.CameraToTracker;
+        break;
+      }
+    }
     WriteCloudPicture(cloud, cameraToWorld, args.Get("picture"));
     doc["picture"] = args.Get("picture");
     out.Line("Wrote " + args.Get("picture"));
@@ -647,16 +925,22 @@ std::vector<Command> ReconstructCommands()
 {
   return {
     { "reconstruct", "stereo surface reconstruction of a laparoscope pair into a point cloud",
-      "usage: lapnav reconstruct --left L.png --right R.png --calib DIR|stereo.yml [--mask M.png]\n"
-      "                          [--camera-pose CameraToTracker] [--hand-eye CameraToMarker] --out cloud.ply\n"
-      "                          [--method midpoint|opencv] [--matcher sgbm|sgbm3|hh|bm] [--num-disparities 64]\n"
-      "                          [--block-size 5] [--uniqueness 10] [--min-depth 1] [--max-depth 500] [--step 1]\n"
-      "                          [--voxel 1] [--no-outliers] [--outlier-neighbours 16] [--outlier-sd 2]\n"
-      "                          [--smooth N] [--picture cloud.png] [--json]\n"
-      "  Rectifies, matches (OpenCV StereoSGBM), triangulates (ray midpoint or OpenCV's Q), keeps depths\n"
-      "  within the limits, places the patch through the camera pose (with --hand-eye, --camera-pose is\n"
-      "  MarkerToTracker), filters it (voxel grid, statistical outliers, optional local-plane smoothing)\n"
-      "  and writes a point cloud with the video colours. Prints the rig's expected depth error.",
+      "usage: lapnav reconstruct (--left L.png --right R.png ... | --pairs list.txt) --calib DIR|stereo.yml\n"
+      "                          [--mask M.png ...] [--camera-pose CameraToTracker ...] [--hand-eye CameraToMarker]\n"
+      "                          [--tracking camera.igs.mha [--tool NAME] --time SECONDS ... [--tracking-tolerance 0.02]]\n"
+      "                          --out cloud.ply [--method midpoint|opencv] [--matcher sgbm3|sgbm|hh|bm]\n"
+      "                          [--num-disparities 64] [--block-size 5] [--uniqueness 10] [--min-depth 1]\n"
+      "                          [--max-depth 500] [--step 1] [--voxel 1] [--no-outliers] [--outlier-neighbours 16]\n"
+      "                          [--outlier-sd 2] [--smooth N] [--picture cloud.png] [--json]\n"
+      "  Rectifies, matches (OpenCV StereoSGBM, 3-way by default), triangulates (ray midpoint or OpenCV's Q),\n"
+      "  keeps depths within the limits, places each patch through its camera pose (with --hand-eye the\n"
+      "  poses are MarkerToTracker), composites the patches, filters them once (voxel grid, statistical\n"
+      "  outliers, optional local-plane smoothing) and writes one point cloud with the video colours.\n"
+      "  Several pairs: repeat --left/--right (in order), or list 'LEFT RIGHT [pose=FILE] [time=SECONDS]\n"
+      "  [mask=FILE]' per line in --pairs (paths relative to the list). --camera-pose, --mask and --time\n"
+      "  are given once for all pairs or once per pair. With --tracking (a PLUS sequence of the scope's\n"
+      "  marker), each pair takes the pose nearest its time; pairs with no tracking within 20 ms are\n"
+      "  skipped and counted. Prints the rig's expected depth error.",
       Reconstruct },
     { "overlay", "draw a scene's models and targets over a laparoscope frame or video",
       "usage: lapnav overlay (--image frame.png | --video file.avi) --calib DIR|camera.yml [--camera left|right]\n"

@@ -30,6 +30,8 @@ void RequireValidCloud(const ColouredPoints& cloud, const std::string& what);
 
 /// A patch's points as a cloud.
 ColouredPoints ToCloud(const StereoPatch& patch);
+/// The same, taking the patch's points and colours instead of copying them.
+ColouredPoints ToCloud(StereoPatch&& patch);
 
 /// CameraToTracker = MarkerToTracker * CameraToMarker (the hand-eye result).
 Eigen::Matrix4d CameraToTracker(const Eigen::Matrix4d& markerToTracker, const Eigen::Matrix4d& cameraToMarker);
@@ -44,14 +46,27 @@ ColouredPoints Composite(const std::vector<ColouredPoints>& clouds);
 /// than 2^62 voxels along the bounding box.
 ColouredPoints VoxelGridFilter(const ColouredPoints& cloud, double voxelSize);
 
+/// How the k nearest neighbours are found. Both give the same neighbours (up
+/// to ties at equal distance): the grid visits the cells around a point shell
+/// by shell until the k-th distance is inside the searched block, and hands the
+/// rare point that needs more than two shells (an isolated outlier) to the tree.
+enum class NeighbourSearch
+{
+  Grid,  ///< uniform hash grid, cell size from the point density (fast on surface patches)
+  KdTree ///< registration::PointLocator (the reference)
+};
+
 struct OutlierOptions
 {
   int Neighbours = 16;          ///< k of the mean k-nearest-neighbour distance
   double StandardDeviations = 2.0; ///< keep mean distance <= mu + this * sigma
+  NeighbourSearch Search = NeighbourSearch::Grid;
+  int Threads = 0; ///< worker threads for the neighbour search; 0: the hardware's, 1: none
 };
 /// Drops points whose mean distance to their k nearest neighbours exceeds the
 /// global mean by more than StandardDeviations standard deviations. `kept`
-/// receives 1 per kept input point.
+/// receives 1 per kept input point. The result does not depend on Search or
+/// Threads.
 ColouredPoints RemoveStatisticalOutliers(const ColouredPoints& cloud, const OutlierOptions& options = {},
   std::vector<unsigned char>* kept = nullptr);
 
@@ -66,7 +81,11 @@ struct CloudFilterOptions
   OutlierOptions Outliers;
   int SmoothingNeighbours = 0; ///< 0 skips the local-plane projection
 };
-/// Voxel grid, then outlier removal, then the optional smoothing.
+/// Voxel grid, then outlier removal on the voxel means, then the optional
+/// smoothing. The voxel grid first is what makes 10 pairs/s possible: it cuts a
+/// 720x576 patch's ~400 000 points 10-50 fold before the neighbour search, and
+/// an outlier (a mismatched disparity) stays an isolated voxel mean, so it is
+/// still removed (Documentation/Reconstruction.md compares the two orders).
 ColouredPoints FilterCloud(const ColouredPoints& cloud, const CloudFilterOptions& options);
 
 /// A tracked camera (marker) pose with its time stamp, seconds.

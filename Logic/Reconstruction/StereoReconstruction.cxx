@@ -103,9 +103,16 @@ void RequireOptions(const ReconstructionOptions& o)
   }
 }
 
-cv::Mat DisparityMat(const cv::Mat& greyLeft, const cv::Mat& greyRight, const DisparityOptions& d)
+bool SameMatcherOptions(const DisparityOptions& a, const DisparityOptions& b)
 {
-  cv::Mat fixedPoint;
+  return a.Method == b.Method && a.MinDisparity == b.MinDisparity && a.NumDisparities == b.NumDisparities &&
+    a.BlockSize == b.BlockSize && a.P1 == b.P1 && a.P2 == b.P2 && a.Disp12MaxDiff == b.Disp12MaxDiff &&
+    a.PreFilterCap == b.PreFilterCap && a.UniquenessRatio == b.UniquenessRatio &&
+    a.SpeckleWindowSize == b.SpeckleWindowSize && a.SpeckleRange == b.SpeckleRange;
+}
+
+cv::Ptr<cv::StereoMatcher> CreateMatcher(const DisparityOptions& d)
+{
   if (d.Method == DisparityMethod::BlockMatching)
   {
     cv::Ptr<cv::StereoBM> bm = cv::StereoBM::create(d.NumDisparities, d.BlockSize);
@@ -115,21 +122,53 @@ cv::Mat DisparityMat(const cv::Mat& greyLeft, const cv::Mat& greyRight, const Di
     bm->setUniquenessRatio(d.UniquenessRatio);
     bm->setSpeckleWindowSize(d.SpeckleWindowSize);
     bm->setSpeckleRange(d.SpeckleRange);
-    bm->compute(greyLeft, greyRight, fixedPoint);
+    return bm;
   }
-  else
+  const int area = d.BlockSize * d.BlockSize;
+  const int mode = d.Method == DisparityMethod::SemiGlobalThreeWay ? cv::StereoSGBM::MODE_SGBM_3WAY
+    : d.Method == DisparityMethod::SemiGlobalFull                  ? cv::StereoSGBM::MODE_HH
+                                                                   : cv::StereoSGBM::MODE_SGBM;
+  return cv::StereoSGBM::create(d.MinDisparity, d.NumDisparities, d.BlockSize, d.P1 > 0 ? d.P1 : 8 * area,
+    d.P2 > 0 ? d.P2 : 32 * area, d.Disp12MaxDiff, d.PreFilterCap, d.UniquenessRatio, d.SpeckleWindowSize,
+    d.SpeckleRange, mode);
+}
+
+/// The disparity in pixels (NaN where invalid), written into `into` when
+/// given (rows x cols floats).
+cv::Mat DisparityMat(const cv::Mat& greyLeft, const cv::Mat& greyRight, const DisparityOptions& d,
+  float* into = nullptr)
+{
+  // The matcher of the last call on this thread is kept with its work
+  // buffers: StereoSGBM allocates (and the system maps) several megabytes per
+  // object, a tenth of a 720x576 pair's time when made anew for every frame
+  // of a sequence. It holds no result: the disparity depends only on the
+  // images and the options.
+  thread_local DisparityOptions cachedOptions;
+  thread_local cv::Ptr<cv::StereoMatcher> cachedMatcher;
+  if (!cachedMatcher || !SameMatcherOptions(cachedOptions, d))
   {
-    const int area = d.BlockSize * d.BlockSize;
-    const int mode = d.Method == DisparityMethod::SemiGlobalThreeWay ? cv::StereoSGBM::MODE_SGBM_3WAY
-      : d.Method == DisparityMethod::SemiGlobalFull                  ? cv::StereoSGBM::MODE_HH
-                                                                     : cv::StereoSGBM::MODE_SGBM;
-    cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(d.MinDisparity, d.NumDisparities, d.BlockSize,
-      d.P1 > 0 ? d.P1 : 8 * area, d.P2 > 0 ? d.P2 : 32 * area, d.Disp12MaxDiff, d.PreFilterCap, d.UniquenessRatio,
-      d.SpeckleWindowSize, d.SpeckleRange, mode);
-    sgbm->compute(greyLeft, greyRight, fixedPoint);
+    cachedMatcher = CreateMatcher(d);
+    cachedOptions = d;
+  }
+  // SGBM 3-way asserts, the others match nothing, when no column can have
+  // its whole disparity range inside the image.
+  if (greyLeft.cols <= d.MinDisparity + d.NumDisparities)
+  {
+    throw std::runtime_error("no valid disparity possible: the images are " + std::to_string(greyLeft.cols) +
+      " pixels wide, not wider than MinDisparity + NumDisparities = " +
+      std::to_string(d.MinDisparity + d.NumDisparities));
+  }
+  cv::Mat fixedPoint;
+  try
+  {
+    cachedMatcher->compute(greyLeft, greyRight, fixedPoint);
+  }
+  catch (const cv::Exception& e)
+  {
+    throw std::runtime_error(std::string("the disparity matcher failed: ") + e.what());
   }
   // Fixed point with 4 fractional bits; values below MinDisparity mark no match.
-  cv::Mat disparity(fixedPoint.size(), CV_32F);
+  cv::Mat disparity = into ? cv::Mat(fixedPoint.size(), CV_32F, into) : cv::Mat(fixedPoint.size(), CV_32F);
   const float invalid = std::numeric_limits<float>::quiet_NaN();
   for (int y = 0; y < fixedPoint.rows; ++y)
   {
@@ -327,13 +366,13 @@ StereoPatch ReconstructStereoPair(const StereoRectification& rig, const Image& l
   }
 
   progress(0.2, "disparity");
-  const cv::Mat disparity = DisparityMat(leftGrey, rightGrey, options.Disparity);
+  StereoPatch patch;
+  patch.Disparity.resize(static_cast<std::size_t>(leftGrey.rows) * static_cast<std::size_t>(leftGrey.cols));
+  const cv::Mat disparity = DisparityMat(leftGrey, rightGrey, options.Disparity, patch.Disparity.data());
 
   progress(0.8, "triangulation");
-  StereoPatch patch;
   patch.RectifiedWidth = disparity.cols;
   patch.RectifiedHeight = disparity.rows;
-  patch.Disparity.assign(disparity.begin<float>(), disparity.end<float>());
   cv::Mat cloud;
   if (options.Triangulation == TriangulationMethod::OpenCV)
   {

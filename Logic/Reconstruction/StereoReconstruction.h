@@ -41,7 +41,9 @@ enum class DisparityMethod
 /// OpenCV's recommended 8 and 32 times BlockSize^2 (grey images).
 struct DisparityOptions
 {
-  DisparityMethod Method = DisparityMethod::SemiGlobal;
+  /// The 3-way matcher by default: 2-3 times faster than the 5-direction one
+  /// (it is threaded) at the same accuracy on the synthetic ground truth.
+  DisparityMethod Method = DisparityMethod::SemiGlobalThreeWay;
   int MinDisparity = 0;
   int NumDisparities = 64; ///< a positive multiple of 16
   int BlockSize = 5;       ///< odd, 1 to 51 (5 to 51 for BlockMatching)

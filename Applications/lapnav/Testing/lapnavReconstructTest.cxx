@@ -5,12 +5,21 @@
 #include "MRMLTestUtilities.h"
 #include "lapnavTestRunner.h"
 
+#include "../../../Modules/Reconstruction/Testing/PlaneStereo.h"
+
+#include "vtkMRMLPointCloudNode.h"
+#include "vtkMRMLPointCloudStorageNode.h"
+
+#include <vtkNew.h>
+#include <vtkPoints.h>
+
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -155,6 +164,192 @@ TEST(LapnavReconstruct, RefusesBadInput)
     EXPECT_EQ(r.ExitCode, c.Exit) << c.Args << "\n" << r.Err;
     EXPECT_NE(r.Err.find(c.Phrase), std::string::npos) << c.Args << "\n" << r.Err;
   }
+}
+
+namespace
+{
+/// A 4x4 as the plain text that calib.l2r.txt and pose files use.
+std::string MatrixText(const Eigen::Matrix4d& m)
+{
+  std::ostringstream s;
+  s << std::setprecision(17);
+  for (int r = 0; r < 4; ++r)
+  {
+    s << m(r, 0) << " " << m(r, 1) << " " << m(r, 2) << " " << m(r, 3) << "\n";
+  }
+  return s.str();
+}
+
+std::string RowMajor(const Eigen::Matrix4d& m)
+{
+  std::ostringstream s;
+  s << std::setprecision(17);
+  for (int r = 0; r < 4; ++r)
+  {
+    for (int c = 0; c < 4; ++c)
+    {
+      s << (r + c ? " " : "") << m(r, c);
+    }
+  }
+  return s.str();
+}
+
+std::vector<Eigen::Vector3d> ReadCloud(const std::string& path)
+{
+  vtkNew<vtkMRMLPointCloudNode> node;
+  vtkNew<vtkMRMLPointCloudStorageNode> storage;
+  std::vector<Eigen::Vector3d> points;
+  if (!storage->ReadDataFromPath(node, path) || !node->GetPoints())
+  {
+    return points;
+  }
+  for (vtkIdType i = 0; i < node->GetPoints()->GetNumberOfPoints(); ++i)
+  {
+    double p[3];
+    node->GetPoints()->GetPoint(i, p);
+    points.emplace_back(p[0], p[1], p[2]);
+  }
+  return points;
+}
+
+double MedianAbsZ(const std::vector<Eigen::Vector3d>& points)
+{
+  std::vector<double> z;
+  for (const Eigen::Vector3d& p : points)
+  {
+    z.push_back(std::abs(p.z()));
+  }
+  std::sort(z.begin(), z.end());
+  return z.empty() ? 1e9 : z[z.size() / 2];
+}
+} // namespace
+
+TEST(LapnavReconstruct, TrackedPairsCompositeAndAFrame30msFromTrackingIsSkipped)
+{
+  // Exact pairs of a textured plane (z = 0 in tracker space) seen from three
+  // scope poses; the scope's tracking is a PLUS sequence with poses at 10.0,
+  // 10.5 and 11.0 s; the frames are taken at 10.005, 10.490 and 11.030 s.
+  mrmltest::TemporaryDirectory dir;
+  const planestereo::Rig rig;
+  Eigen::Matrix3d k = rig.Intrinsics();
+  std::ostringstream intrinsics;
+  intrinsics << std::setprecision(17) << k(0, 0) << " 0 " << k(0, 2) << "\n0 " << k(1, 1) << " " << k(1, 2)
+             << "\n0 0 1\n";
+  std::filesystem::create_directories(dir.File("calib"));
+  mrmltest::WriteFile(dir.File("calib/calib.left.intrinsics.txt"), intrinsics.str());
+  mrmltest::WriteFile(dir.File("calib/calib.right.intrinsics.txt"), intrinsics.str());
+  mrmltest::WriteFile(dir.File("calib/calib.l2r.txt"), MatrixText(rig.LeftToRight()));
+  const double height = 80.0;
+  const std::vector<Eigen::Matrix4d> poses = { planestereo::LookingDown(0.0, 0.0, height, 8.0),
+    planestereo::LookingDown(22.0, 6.0, height, -8.0), planestereo::LookingDown(-20.0, 10.0, height, 0.0) };
+  std::string sequence = "ObjectType = Image\nNDims = 3\nDimSize = 0 0 3\n";
+  std::string list = "# left right time\n";
+  const double poseTimes[] = { 10.0, 10.5, 11.0 };
+  const double frameTimes[] = { 10.005, 10.490, 11.030 };
+  for (int i = 0; i < 3; ++i)
+  {
+    const auto views = planestereo::RenderPair(rig, poses[i]);
+    const std::string n = std::to_string(i);
+    planestereo::WritePpm(views.first, dir.File("left" + n + ".ppm"));
+    planestereo::WritePpm(views.second, dir.File("right" + n + ".ppm"));
+    mrmltest::WriteFile(dir.File("pose" + n + ".txt"), MatrixText(poses[i]));
+    const std::string frame = "Seq_Frame000" + n + "_";
+    sequence += frame + "ScopeToTrackerTransform = " + RowMajor(poses[i]) + "\n";
+    sequence += frame + "ScopeToTrackerTransformStatus = OK\n";
+    std::ostringstream t;
+    t << std::setprecision(17) << poseTimes[i];
+    sequence += frame + "Timestamp = " + t.str() + "\n";
+    std::ostringstream line;
+    line << "left" << i << ".ppm right" << i << ".ppm time=" << std::setprecision(17) << frameTimes[i] << "\n";
+    list += line.str();
+  }
+  sequence += "ElementDataFile = LOCAL\n";
+  mrmltest::WriteFile(dir.File("scope.igs.mha"), sequence);
+  mrmltest::WriteFile(dir.File("pairs.txt"), list);
+  const std::string common = " --calib " + Q(dir.File("calib")) + " --num-disparities 48 --min-depth 40 --max-depth 150 "
+                                                                   "--voxel 0.5 --json";
+
+  // One pair with its pose file.
+  const RunResult one = Lapnav("reconstruct --left " + Q(dir.File("left0.ppm")) + " --right " +
+      Q(dir.File("right0.ppm")) + " --camera-pose " + Q(dir.File("pose0.txt")) + " --out " + Q(dir.File("one.ply")) +
+      common,
+    dir);
+  ASSERT_EQ(one.ExitCode, 0) << one.Err;
+  // The tracked list: the third frame has no tracking within 20 ms.
+  const RunResult tracked = Lapnav("reconstruct --pairs " + Q(dir.File("pairs.txt")) + " --tracking " +
+      Q(dir.File("scope.igs.mha")) + " --out " + Q(dir.File("tracked.ply")) + common,
+    dir);
+  ASSERT_EQ(tracked.ExitCode, 0) << tracked.Err;
+  const nlohmann::json j = nlohmann::json::parse(tracked.Out);
+  EXPECT_EQ(j["usedFrames"].get<int>(), 2);
+  EXPECT_EQ(j["skippedFrames"].get<int>(), 1);
+  EXPECT_EQ(j["tool"].get<std::string>(), "ScopeToTracker");
+  ASSERT_EQ(j["frames"].size(), 3u);
+  EXPECT_TRUE(j["frames"][0]["used"].get<bool>());
+  EXPECT_NEAR(j["frames"][1]["trackingGap"].get<double>(), 0.010, 1e-6);
+  EXPECT_FALSE(j["frames"][2]["used"].get<bool>());
+  EXPECT_NE(j["frames"][2]["skipped"].get<std::string>().find("30.0 ms"), std::string::npos);
+
+  const std::vector<Eigen::Vector3d> single = ReadCloud(dir.File("one.ply"));
+  const std::vector<Eigen::Vector3d> both = ReadCloud(dir.File("tracked.ply"));
+  ASSERT_GT(single.size(), 1000u);
+  ASSERT_GT(both.size(), single.size());
+  // The rig's expected depth error at 80 mm for a quarter pixel: the single-patch bound.
+  const double bound = height * height * 0.25 / (rig.Focal * rig.Baseline);
+  const std::size_t singleCover = planestereo::CoveredCells(single, 1.0);
+  const std::size_t compositeCover = planestereo::CoveredCells(both, 1.0);
+  std::printf("[ composite ] one pair: median error %.3f mm, %zu mm^2; two tracked pairs: median error %.3f mm, "
+              "%zu mm^2 (bound %.3f mm)\n",
+    MedianAbsZ(single), singleCover, MedianAbsZ(both), compositeCover, bound);
+  EXPECT_LT(MedianAbsZ(single), bound);
+  EXPECT_LT(MedianAbsZ(both), bound);
+  EXPECT_GT(static_cast<double>(compositeCover), 1.2 * static_cast<double>(singleCover));
+
+  // The same two pairs on the command line, one pose each, give the same cloud.
+  const RunResult repeated = Lapnav("reconstruct --left " + Q(dir.File("left0.ppm")) + " --right " +
+      Q(dir.File("right0.ppm")) + " --left " + Q(dir.File("left1.ppm")) + " --right " + Q(dir.File("right1.ppm")) +
+      " --camera-pose " + Q(dir.File("pose0.txt")) + " --camera-pose " + Q(dir.File("pose1.txt")) + " --out " +
+      Q(dir.File("repeated.ply")) + common,
+    dir);
+  ASSERT_EQ(repeated.ExitCode, 0) << repeated.Err;
+  EXPECT_EQ(ReadCloud(dir.File("repeated.ply")).size(), both.size());
+
+  // Refusals of the new options.
+  struct Case
+  {
+    std::string Args;
+    int Exit;
+    std::string Phrase;
+  };
+  mrmltest::WriteFile(dir.File("late.txt"), "left2.ppm right2.ppm time=11.030\n");
+  mrmltest::WriteFile(dir.File("badlist.txt"), "left0.ppm right0.ppm colour=red\n");
+  const std::string out = " --out " + Q(dir.File("x.ply"));
+  const Case cases[] = {
+    { "--pairs " + Q(dir.File("late.txt")) + " --tracking " + Q(dir.File("scope.igs.mha")) + common + out, 1,
+      "no frame was used" },
+    { "--pairs " + Q(dir.File("pairs.txt")) + " --tracking " + Q(dir.File("scope.igs.mha")) + " --tool Probe" + common +
+        out,
+      1, "no transform 'Probe'" },
+    { "--pairs " + Q(dir.File("badlist.txt")) + common + out, 1, "unknown field 'colour=red'" },
+    { "--left " + Q(dir.File("left0.ppm")) + " --right " + Q(dir.File("right0.ppm")) + " --tracking " +
+        Q(dir.File("scope.igs.mha")) + common + out,
+      2, "needs a time" },
+    { "--left " + Q(dir.File("left0.ppm")) + " --left " + Q(dir.File("left1.ppm")) + " --right " +
+        Q(dir.File("right0.ppm")) + common + out,
+      2, "one --right per --left" },
+    { "--left " + Q(dir.File("left0.ppm")) + " --right " + Q(dir.File("right0.ppm")) + " --left " +
+        Q(dir.File("left1.ppm")) + " --right " + Q(dir.File("right1.ppm")) + " --left " + Q(dir.File("left2.ppm")) +
+        " --right " + Q(dir.File("right2.ppm")) + " --camera-pose " + Q(dir.File("pose0.txt")) + " --camera-pose " +
+        Q(dir.File("pose1.txt")) + common + out,
+      2, "one --camera-pose for all pairs or one per pair" },
+  };
+  for (const Case& c : cases)
+  {
+    const RunResult r = Lapnav("reconstruct " + c.Args, dir);
+    EXPECT_EQ(r.ExitCode, c.Exit) << c.Args << "\n" << r.Err;
+    EXPECT_NE(r.Err.find(c.Phrase), std::string::npos) << c.Args << "\n" << r.Err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.File("x.ply")));
 }
 
 TEST(LapnavProjectedError, StoredChessboardPoseAndA1mmShift)

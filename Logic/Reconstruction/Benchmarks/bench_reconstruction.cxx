@@ -1,7 +1,9 @@
 // bench_reconstruction: time per 720x576 stereo pair, rectification to the
 // filtered point cloud, against OpenCV's own pipeline measured in the same
 // run (remap with the same maps, StereoSGBM with the same parameters,
-// reprojectImageTo3D). The pair is synthetic: a random texture and its copy
+// reprojectImageTo3D), interleaved with every configuration so that both see
+// the same load on a shared machine. Stage times come from the reconstruction's
+// progress callback. The pair is synthetic: a random texture and its copy
 // shifted by a smooth disparity field (no display needed). Goal of the issue:
 // at least 10 pairs per second on this machine.
 #include "PointCloudFilters.h"
@@ -16,6 +18,10 @@
 #include <cstring>
 #include <functional>
 #include <random>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 namespace rec = lapnav::reconstruction;
 
@@ -34,16 +40,6 @@ rec::Image FromMat(const cv::Mat& m)
   return image;
 }
 
-double SecondsPerCall(const std::function<void()>& f, int repeats)
-{
-  f(); // warm up
-  const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; i < repeats; ++i)
-  {
-    f();
-  }
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / repeats;
-}
 } // namespace
 
 int main(int argc, char** argv)
@@ -104,60 +100,161 @@ int main(int argc, char** argv)
   cv::Ptr<cv::StereoSGBM> sgbm = cv::StereoSGBM::create(0, 64, 5, 8 * area, 32 * area, 1, 63, 10, 100, 2,
     cv::StereoSGBM::MODE_SGBM);
   std::size_t anchorPoints = 0;
-  const double anchor = SecondsPerCall(
-    [&] {
-      cv::Mat lr, rr, lg, rg, disparity, cloud;
-      cv::remap(left, lr, lm1, lm2, cv::INTER_LINEAR);
-      cv::remap(right, rr, rm1, rm2, cv::INTER_LINEAR);
-      cv::cvtColor(lr, lg, cv::COLOR_RGB2GRAY);
-      cv::cvtColor(rr, rg, cv::COLOR_RGB2GRAY);
-      sgbm->compute(lg, rg, disparity);
-      cv::Mat disparityFloat;
-      disparity.convertTo(disparityFloat, CV_32F, 1.0 / 16.0);
-      cv::reprojectImageTo3D(disparityFloat, cloud, q, true, CV_32F);
-      anchorPoints = static_cast<std::size_t>(cv::countNonZero(disparityFloat > 0.0f));
-    },
-    repeats);
+  const auto runAnchor = [&] {
+    cv::Mat lr, rr, lg, rg, disparity, cloud;
+    cv::remap(left, lr, lm1, lm2, cv::INTER_LINEAR);
+    cv::remap(right, rr, rm1, rm2, cv::INTER_LINEAR);
+    cv::cvtColor(lr, lg, cv::COLOR_RGB2GRAY);
+    cv::cvtColor(rr, rg, cv::COLOR_RGB2GRAY);
+    sgbm->compute(lg, rg, disparity);
+    cv::Mat disparityFloat;
+    disparity.convertTo(disparityFloat, CV_32F, 1.0 / 16.0);
+    cv::reprojectImageTo3D(disparityFloat, cloud, q, true, CV_32F);
+    anchorPoints = static_cast<std::size_t>(cv::countNonZero(disparityFloat > 0.0f));
+  };
+  // The anchor runs interleaved with every configuration (below), so that on
+  // a shared machine both see the same load; this is its total.
+  double anchorTotal = 0.0;
+  int anchorRuns = 0;
+  runAnchor(); // warm up
+  const auto timedAnchor = [&] {
+    const auto start = std::chrono::steady_clock::now();
+    runAnchor();
+    anchorTotal += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ++anchorRuns;
+  };
 
   struct Row
   {
-    const char* Name;
+    std::string Name;
     double Seconds;
     std::size_t Points;
   };
   std::vector<Row> rows;
-  rows.push_back({ "OpenCV: remap + StereoSGBM + reprojectImageTo3D (anchor)", anchor, anchorPoints });
-  for (rec::DisparityMethod method : { rec::DisparityMethod::SemiGlobal, rec::DisparityMethod::SemiGlobalThreeWay })
+
+  // Stage times of one configuration, through the progress callback's stage
+  // boundaries, averaged over the repeats.
+  struct Stages
   {
-    options.Disparity.Method = method;
-    const bool threeWay = method == rec::DisparityMethod::SemiGlobalThreeWay;
-    std::size_t points = 0;
-    const double reconstruct = SecondsPerCall(
-      [&] { points = rec::ReconstructStereoPair(rig, leftImage, rightImage, rec::Image(), options).PointsInCamera.size(); },
-      repeats);
-    rows.push_back({ threeWay ? "LapNav reconstruction, SGBM 3-way, midpoint" : "LapNav reconstruction, SGBM, midpoint",
-      reconstruct, points });
-    std::size_t filtered = 0;
-    const double withFilter = SecondsPerCall(
-      [&] {
-        const rec::StereoPatch patch = rec::ReconstructStereoPair(rig, leftImage, rightImage, rec::Image(), options);
-        filtered = rec::FilterCloud(rec::ToCloud(patch), filter).Positions.size();
-      },
-      repeats);
-    rows.push_back({ threeWay ? "LapNav + voxel 1 mm + outlier removal, SGBM 3-way"
-                              : "LapNav + voxel 1 mm + outlier removal, SGBM",
-      withFilter, filtered });
+    double Rectification = 0.0, Disparity = 0.0, Triangulation = 0.0, Voxel = 0.0, Outliers = 0.0;
+    std::size_t Points = 0, Filtered = 0;
+  };
+  using Clock = std::chrono::steady_clock;
+  const auto seconds = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+  };
+  const auto runPipeline = [&](rec::DisparityMethod method, const rec::OutlierOptions& outliers, Stages& total) {
+    rec::ReconstructionOptions o = options;
+    o.Disparity.Method = method;
+    Clock::time_point marks[4];
+    o.Progress = [&marks](double, const std::string& stage) {
+      const int i = stage == "rectification" ? 0 : stage == "disparity" ? 1 : stage == "triangulation" ? 2 : 3;
+      marks[i] = Clock::now();
+    };
+    rec::StereoPatch patch = rec::ReconstructStereoPair(rig, leftImage, rightImage, rec::Image(), o);
+    total.Points = patch.PointsInCamera.size();
+    const Clock::time_point t0 = Clock::now();
+    const rec::ColouredPoints voxels = rec::VoxelGridFilter(rec::ToCloud(std::move(patch)), filter.VoxelSize);
+    const Clock::time_point t1 = Clock::now();
+    const rec::ColouredPoints cleaned = rec::RemoveStatisticalOutliers(voxels, outliers);
+    const Clock::time_point t2 = Clock::now();
+    total.Rectification += seconds(marks[0], marks[1]);
+    total.Disparity += seconds(marks[1], marks[2]);
+    total.Triangulation += seconds(marks[2], t0);
+    total.Voxel += seconds(t0, t1);
+    total.Outliers += seconds(t1, t2);
+    total.Filtered = cleaned.Positions.size();
+  };
+  struct Config
+  {
+    std::string Name;
+    rec::DisparityMethod Method;
+    rec::OutlierOptions Outliers;
+  };
+  rec::OutlierOptions grid;
+  rec::OutlierOptions gridOneThread;
+  gridOneThread.Threads = 1;
+  rec::OutlierOptions tree;
+  tree.Search = rec::NeighbourSearch::KdTree;
+  tree.Threads = 1;
+  const std::vector<Config> configs = {
+    { "LapNav default: SGBM 3-way, voxel 1 mm, outliers (grid, 2 threads)", rec::DisparityMethod::SemiGlobalThreeWay, grid },
+    { "  same, outliers on 1 thread", rec::DisparityMethod::SemiGlobalThreeWay, gridOneThread },
+    { "  same, outliers by k-d tree, 1 thread (before)", rec::DisparityMethod::SemiGlobalThreeWay, tree },
+    { "LapNav SGBM (5 directions), voxel 1 mm, outliers (grid)", rec::DisparityMethod::SemiGlobal, grid },
+  };
+  std::vector<Stages> stages(configs.size());
+  for (std::size_t c = 0; c < configs.size(); ++c)
+  {
+    Stages warm;
+    runPipeline(configs[c].Method, configs[c].Outliers, warm);
+    for (int i = 0; i < repeats; ++i)
+    {
+      timedAnchor();
+      runPipeline(configs[c].Method, configs[c].Outliers, stages[c]);
+    }
+    Stages& s = stages[c];
+    for (double* v : { &s.Rectification, &s.Disparity, &s.Triangulation, &s.Voxel, &s.Outliers })
+    {
+      *v /= repeats;
+    }
+    s.Points = warm.Points;
+    s.Filtered = warm.Filtered;
+    rows.push_back({ configs[c].Name, s.Rectification + s.Disparity + s.Triangulation + s.Voxel + s.Outliers,
+      s.Filtered });
   }
-  std::printf("bench_reconstruction: 720x576 pair, 64 disparities, block 5, %d repeats, %d threads\n", repeats,
-    cv::getNumThreads());
-  std::printf("%-58s %10s %10s %10s %10s\n", "pipeline", "ms/pair", "pairs/s", "x anchor", "points");
+
+  const double anchor = anchorTotal / anchorRuns;
+  rows.insert(rows.begin(), { "OpenCV: remap + StereoSGBM + reprojectImageTo3D (anchor)", anchor, anchorPoints });
+
+  // The other order, once: outlier removal on every point of the patch, then
+  // the voxel grid (what the filtering would cost without the voxel grid first).
+  double otherOrder = 0.0;
+  std::size_t otherPoints = 0;
+  const bool skipOtherOrder = argc > 2 && std::strcmp(argv[2], "--no-other-order") == 0;
+  if (!skipOtherOrder)
+  {
+    rec::ReconstructionOptions o = options;
+    o.Disparity.Method = rec::DisparityMethod::SemiGlobalThreeWay;
+    const rec::StereoPatch patch = rec::ReconstructStereoPair(rig, leftImage, rightImage, rec::Image(), o);
+    const Clock::time_point t0 = Clock::now();
+    const rec::ColouredPoints cleaned = rec::RemoveStatisticalOutliers(rec::ToCloud(patch), grid);
+    otherPoints = rec::VoxelGridFilter(cleaned, filter.VoxelSize).Positions.size();
+    otherOrder = seconds(t0, Clock::now());
+  }
+
+  std::printf("bench_reconstruction: 720x576 pair, 64 disparities, block 5, %d repeats, %d OpenCV threads, %u cores\n",
+    repeats, cv::getNumThreads(), std::thread::hardware_concurrency());
+  std::printf("%-72s %9s %9s %9s %8s\n", "pipeline", "ms/pair", "pairs/s", "x anchor", "points");
   for (const Row& row : rows)
   {
-    std::printf("%-58s %10.1f %10.1f %10.2f %10zu\n", row.Name, 1000.0 * row.Seconds, 1.0 / row.Seconds,
+    std::printf("%-72s %9.1f %9.1f %9.2f %8zu\n", row.Name.c_str(), 1000.0 * row.Seconds, 1.0 / row.Seconds,
       row.Seconds / anchor, row.Points);
   }
-  const double best = std::min(rows[4].Seconds, rows[2].Seconds);
-  std::printf("goal >= 10 pairs/s with filtering: %s (%.1f pairs/s)\n", 1.0 / best >= 10.0 ? "met" : "NOT met",
-    1.0 / best);
+  std::printf("\nstage times, ms per pair (x anchor)\n");
+  std::printf("%-72s %13s %13s %13s %13s %13s\n", "pipeline", "rectify", "match", "triangulate", "voxel grid",
+    "outliers");
+  for (std::size_t c = 0; c < configs.size(); ++c)
+  {
+    const Stages& s = stages[c];
+    std::printf("%-72s", configs[c].Name.c_str());
+    for (double v : { s.Rectification, s.Disparity, s.Triangulation, s.Voxel, s.Outliers })
+    {
+      std::printf(" %6.1f (%.2f)", 1000.0 * v, v / anchor);
+    }
+    std::printf("\n");
+  }
+  std::printf("patch %zu points -> voxel means -> %zu after outlier removal\n", stages[0].Points, stages[0].Filtered);
+  if (!skipOtherOrder)
+  {
+    std::printf("other order (outliers on all %zu points, then voxel grid): filtering %.1f ms (%.2f x anchor), %zu "
+                "points\n",
+      stages[0].Points, 1000.0 * otherOrder, otherOrder / anchor, otherPoints);
+  }
+  const double best = rows[1].Seconds;
+  // The anchor ran at 10.3 pairs/s on the idle machine: the goal in anchor units.
+  std::printf("default pipeline: %.1f pairs/s here, %.2f x the anchor's time (goal 10 pairs/s on the idle machine, "
+              "where the anchor makes 10.3: at most %.2f x anchor)\n",
+    1.0 / best, best / anchor, 10.3 / 10.0);
   return 0;
 }

@@ -132,6 +132,112 @@ TEST(RemoveStatisticalOutliers, DropsFarPointsAndKeepsTheGrid)
   EXPECT_EQ(kept[0], 1);
 }
 
+TEST(RemoveStatisticalOutliers, GridSearchFindsTheKdTreesNeighbours)
+{
+  // A noisy curved patch on a 0.5 mm lattice (like voxel means), uniform
+  // clutter around it and a few far points that need the k-d tree fallback:
+  // the grid must give every point the same mean neighbour distance, hence the
+  // same kept points, for any number of threads and neighbours.
+  std::mt19937 random(5);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::uniform_real_distribution<double> box(-10.0, 60.0);
+  rec::ColouredPoints cloud;
+  for (double x = 0.0; x < 50.0; x += 0.5)
+  {
+    for (double y = 0.0; y < 40.0; y += 0.5)
+    {
+      cloud.Positions.emplace_back(x + noise(random), y + noise(random),
+        0.2 * x + 3.0 * std::sin(y / 7.0) + noise(random));
+    }
+  }
+  for (int i = 0; i < 300; ++i)
+  {
+    cloud.Positions.emplace_back(box(random), box(random), box(random) - 25.0);
+  }
+  cloud.Positions.emplace_back(500.0, 0.0, 0.0);
+  cloud.Positions.emplace_back(-300.0, 200.0, 90.0);
+  cloud.Positions.emplace_back(500.0, 0.5, 0.0); // a far pair: each other's nearest
+  for (int neighbours : { 1, 8, 16, 30 })
+  {
+    rec::OutlierOptions tree;
+    tree.Neighbours = neighbours;
+    tree.Search = rec::NeighbourSearch::KdTree;
+    tree.Threads = 1;
+    std::vector<unsigned char> expected;
+    const rec::ColouredPoints reference = rec::RemoveStatisticalOutliers(cloud, tree, &expected);
+    for (int threads : { 1, 2, 0 })
+    {
+      SCOPED_TRACE("k " + std::to_string(neighbours) + ", threads " + std::to_string(threads));
+      rec::OutlierOptions grid = tree;
+      grid.Search = rec::NeighbourSearch::Grid;
+      grid.Threads = threads;
+      std::vector<unsigned char> kept;
+      const rec::ColouredPoints out = rec::RemoveStatisticalOutliers(cloud, grid, &kept);
+      EXPECT_EQ(kept, expected);
+      ASSERT_EQ(out.Positions.size(), reference.Positions.size());
+    }
+    // The far points are outliers whatever k is.
+    EXPECT_EQ(expected[cloud.Positions.size() - 2], 0);
+    // Most of the lattice survives.
+    EXPECT_GT(reference.Positions.size(), 7500u);
+  }
+  // Coincident points (zero extent) and a flat line do not trip the grid's cell size.
+  rec::ColouredPoints same;
+  same.Positions.assign(50, Eigen::Vector3d(1.0, 2.0, 3.0));
+  EXPECT_EQ(rec::RemoveStatisticalOutliers(same).Positions.size(), 50u);
+  rec::ColouredPoints line;
+  for (int i = 0; i < 100; ++i)
+  {
+    line.Positions.emplace_back(0.1 * i, 0.0, 0.0);
+  }
+  line.Positions.emplace_back(0.1 * 99 + 30.0, 0.0, 0.0);
+  std::vector<unsigned char> lineKept;
+  rec::RemoveStatisticalOutliers(line, {}, &lineKept);
+  EXPECT_EQ(lineKept.back(), 0);
+  EXPECT_EQ(lineKept.front(), 1);
+  rec::OutlierOptions badThreads;
+  badThreads.Threads = -1;
+  ExpectThrowWith([&] { rec::RemoveStatisticalOutliers(line, badThreads); }, "threads");
+}
+
+TEST(VoxelGridFilter, ManyPointsOfOneSurfaceGiveOneMeanPerOccupiedVoxel)
+{
+  // 160 x 160 points on the plane z = 0.25, 0.125 mm apart (exact in binary),
+  // in 1 mm voxels from the minimum corner: 20 x 20 voxels, each the mean of
+  // its 8 x 8 points, at the voxel centres (k + 0.5, l + 0.5).
+  rec::ColouredPoints cloud;
+  for (int i = 0; i < 160; ++i)
+  {
+    for (int j = 0; j < 160; ++j)
+    {
+      cloud.Positions.emplace_back(0.0625 + 0.125 * i, 0.0625 + 0.125 * j, 0.25);
+    }
+  }
+  const rec::ColouredPoints out = rec::VoxelGridFilter(cloud, 1.0);
+  ASSERT_EQ(out.Positions.size(), 400u);
+  // First met first: the voxel of point 0, then along j.
+  EXPECT_NEAR((out.Positions[0] - Eigen::Vector3d(0.5, 0.5, 0.25)).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((out.Positions[1] - Eigen::Vector3d(0.5, 1.5, 0.25)).norm(), 0.0, 1e-9);
+  for (const Eigen::Vector3d& p : out.Positions)
+  {
+    EXPECT_NEAR(p.x() - std::floor(p.x()), 0.5, 1e-9);
+    EXPECT_NEAR(p.y() - std::floor(p.y()), 0.5, 1e-9);
+  }
+}
+
+TEST(ReconstructStereoPair, TextureLessPairHasNoValidDisparity)
+{
+  // Wide enough for the disparity range, but nothing to match.
+  const cal::StereoCalibration rig = SimpleRig(160, 48);
+  const rec::Image grey = rec::MakeImage(160, 48, 3, 100);
+  ExpectThrowWith([&] { rec::ReconstructStereoPair(rig, grey, grey, rec::Image()); }, "no valid disparity");
+  // Narrower than MinDisparity + NumDisparities: refused before matching.
+  const cal::StereoCalibration narrowRig = SimpleRig(64, 48);
+  const rec::Image narrow = rec::MakeImage(64, 48, 3, 100);
+  ExpectThrowWith([&] { rec::ReconstructStereoPair(narrowRig, narrow, narrow, rec::Image()); },
+    "not wider than MinDisparity + NumDisparities = 64");
+}
+
 TEST(ProjectOntoLocalPlanes, FlattensNoiseOnAPlane)
 {
   std::mt19937 random(3);

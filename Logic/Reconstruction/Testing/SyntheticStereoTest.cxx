@@ -117,6 +117,62 @@ TEST_F(SyntheticStereo, ReconstructionMatchesTheTrueSurface)
   std::printf("\n");
 }
 
+TEST_F(SyntheticStereo, VoxelGridFirstIsAsAccurateAsOutlierRemovalFirst)
+{
+  // The default filter order (voxel grid, then outlier removal on the voxel
+  // means, neighbours by the grid search) against the expensive one (outlier
+  // removal on every point by the k-d tree, then the voxel grid): the same
+  // median and 90th-percentile error against the true surface (0.02 mm) and
+  // no less coverage (3 points), as Documentation/Reconstruction.md states.
+  const lapnavtest::StereoViews views = lapnavtest::RenderStereo(this->Textured, this->Texture, this->ModelToLeft,
+    this->Rig);
+  rec::ReconstructionOptions options;
+  options.Disparity.NumDisparities = 96;
+  options.MinimumDepth = 100.0;
+  options.MaximumDepth = 250.0;
+  const rec::ColouredPoints patch =
+    rec::ToCloud(rec::ReconstructStereoPair(this->Rig, views.Left, views.Right, views.LeftMask, options));
+  rec::CloudFilterOptions filter;
+  filter.VoxelSize = 1.0;
+  const rec::ColouredPoints fast = rec::FilterCloud(patch, filter);
+  rec::OutlierOptions tree;
+  tree.Search = rec::NeighbourSearch::KdTree;
+  const rec::ColouredPoints slow =
+    rec::VoxelGridFilter(rec::RemoveStatisticalOutliers(patch, tree), filter.VoxelSize);
+  const double voxels = static_cast<double>(rec::VoxelGridFilter(patch, filter.VoxelSize).Positions.size());
+
+  const reg::Surface truth = reg::SurfaceFromPolyData(this->Model);
+  const reg::TriangleLocator locator(truth.points, truth.triangles);
+  const Eigen::Matrix4d leftToModel = this->ModelToLeft.inverse();
+  const auto errors = [&](const rec::ColouredPoints& cloud) {
+    std::vector<double> e;
+    for (const Eigen::Vector3d& p : cloud.Positions)
+    {
+      e.push_back(std::sqrt(locator.Closest(reg::TransformPoint(leftToModel, p)).squaredDistance));
+    }
+    return e;
+  };
+  const std::vector<double> fastErrors = errors(fast);
+  const std::vector<double> slowErrors = errors(slow);
+  const double fastMedian = lapnav::metrics::Median(fastErrors);
+  const double slowMedian = lapnav::metrics::Median(slowErrors);
+  const double fastCoverage = static_cast<double>(fast.Positions.size()) / voxels;
+  const double slowCoverage = static_cast<double>(slow.Positions.size()) / voxels;
+  std::printf("[ filter order ] %zu patch points in %.0f voxels; voxel grid first: %zu points, median %.3f mm, "
+              "90th percentile %.3f mm, coverage %.1f %%; outliers first: %zu points, median %.3f mm, 90th "
+              "percentile %.3f mm, coverage %.1f %%\n",
+    patch.Positions.size(), voxels, fast.Positions.size(), fastMedian, lapnav::metrics::Percentile(fastErrors, 90.0),
+    100.0 * fastCoverage, slow.Positions.size(), slowMedian, lapnav::metrics::Percentile(slowErrors, 90.0),
+    100.0 * slowCoverage);
+  EXPECT_LT(fastMedian, 0.5);
+  EXPECT_NEAR(fastMedian, slowMedian, 0.02);
+  EXPECT_NEAR(lapnav::metrics::Percentile(fastErrors, 90.0), lapnav::metrics::Percentile(slowErrors, 90.0), 0.02);
+  // Coverage: no worse (it is better: on every pixel's point, k = 16 nearest
+  // neighbours are all within a pixel or two, so the patch's borders and
+  // sparse strips stand out and are cut; their voxel means do not).
+  EXPECT_GT(fastCoverage, slowCoverage - 0.03);
+}
+
 TEST_F(SyntheticStereo, KidneyPoseRecoveredByIcpWithin1mmAnd1Degree)
 {
   const lapnavtest::StereoViews views = lapnavtest::RenderStereo(this->Textured, this->Texture, this->ModelToLeft,
