@@ -61,7 +61,6 @@ public:
   double XMin = 0.0, YMax = 0.0;
   int Columns = 0, Rows = 0;
   QImage Image;
-  QRectF Target; // where the image is drawn in the widget
 
   static void OnModified(vtkObject*, unsigned long, void* clientData, void*)
   {
@@ -338,15 +337,41 @@ std::array<double, 2> qMRMLSliceView::rasToPixel(const std::array<double, 3>& ra
   return { (x - d->XMin) / d->Spacing, (d->YMax - y) / d->Spacing };
 }
 
+QRectF qMRMLSliceView::imageRect() const
+{
+  if (d->Image.isNull())
+  {
+    return QRectF();
+  }
+  // Square pixels, the whole slice in view, centred.
+  const double scale = std::min(static_cast<double>(this->width()) / d->Image.width(),
+    static_cast<double>(this->height()) / d->Image.height());
+  const QSizeF size(d->Image.width() * scale, d->Image.height() * scale);
+  return QRectF(QPointF((this->width() - size.width()) / 2, (this->height() - size.height()) / 2), size);
+}
+
 bool qMRMLSliceView::widgetToRas(const QPointF& point, std::array<double, 3>& ras) const
 {
-  if (d->Image.isNull() || !d->Target.contains(point))
+  const QRectF target = this->imageRect();
+  if (target.isNull() || !target.contains(point))
   {
     return false;
   }
-  const double scale = d->Target.width() / d->Image.width();
-  ras = d->PixelToRas((point.x() - d->Target.left()) / scale - 0.5, (point.y() - d->Target.top()) / scale - 0.5);
+  const double scale = target.width() / d->Image.width();
+  ras = d->PixelToRas((point.x() - target.left()) / scale - 0.5, (point.y() - target.top()) / scale - 0.5);
   return true;
+}
+
+QPointF qMRMLSliceView::rasToWidget(const std::array<double, 3>& ras) const
+{
+  const QRectF target = this->imageRect();
+  if (target.isNull())
+  {
+    return QPointF(std::nan(""), std::nan(""));
+  }
+  const double scale = target.width() / d->Image.width();
+  const std::array<double, 2> pixel = this->rasToPixel(ras);
+  return QPointF(target.left() + (pixel[0] + 0.5) * scale, target.top() + (pixel[1] + 0.5) * scale);
 }
 
 void qMRMLSliceView::paintEvent(QPaintEvent*)
@@ -357,16 +382,11 @@ void qMRMLSliceView::paintEvent(QPaintEvent*)
   {
     painter.setPen(Qt::gray);
     painter.drawText(this->rect(), Qt::AlignCenter, tr("No volume"));
-    d->Target = QRectF();
     return;
   }
-  // Square pixels, the whole slice in view.
-  const double scale = std::min(static_cast<double>(this->width()) / d->Image.width(),
-    static_cast<double>(this->height()) / d->Image.height());
-  const QSizeF size(d->Image.width() * scale, d->Image.height() * scale);
-  d->Target = QRectF(QPointF((this->width() - size.width()) / 2, (this->height() - size.height()) / 2), size);
+  const QRectF target = this->imageRect();
   painter.setRenderHint(QPainter::SmoothPixmapTransform, false);
-  painter.drawImage(d->Target, d->Image);
+  painter.drawImage(target, d->Image);
   painter.setPen(Qt::yellow);
   static const char* names[3] = { "Axial", "Coronal", "Sagittal" };
   painter.drawText(QPointF(6, 16), tr("%1  %2 mm").arg(names[d->Orientation]).arg(d->Offset, 0, 'f', 1));

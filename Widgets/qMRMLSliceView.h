@@ -48,6 +48,10 @@ public:
   std::array<double, 2> rasToPixel(const std::array<double, 3>& ras) const;
   /// RAS position of a widget point (false outside the slice).
   bool widgetToRas(const QPointF& point, std::array<double, 3>& ras) const;
+  /// Widget position of a RAS point projected onto the slice (NaN without a volume).
+  QPointF rasToWidget(const std::array<double, 3>& ras) const;
+  /// Where the slice image is drawn in the widget (null without a volume).
+  QRectF imageRect() const;
 
 public slots:
   void setVolumeNode(vtkMRMLScalarVolumeNode* volume);

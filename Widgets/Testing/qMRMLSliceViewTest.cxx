@@ -145,6 +145,14 @@ TEST(SliceView, ClickReportsTheRasPosition)
   EXPECT_NEAR(clicked[0][0].toDouble(), expected[0], 1e-6);
   EXPECT_NEAR(clicked[0][1].toDouble(), expected[1], 1e-6);
   EXPECT_NEAR(clicked[0][2].toDouble(), 160.0, 1e-6);
+  // And back: the RAS point lands on the clicked widget point; a point off the
+  // slice plane lands where it projects.
+  const QPointF back = view.rasToWidget(expected);
+  EXPECT_NEAR(back.x(), 55.0, 1e-9);
+  EXPECT_NEAR(back.y(), 125.0, 1e-9);
+  const QPointF projected = view.rasToWidget({ expected[0], expected[1], expected[2] + 30.0 });
+  EXPECT_NEAR(projected.x(), 55.0, 1e-9);
+  EXPECT_NEAR(projected.y(), 125.0, 1e-9);
   // Sagittal: the normal is R, screen x posterior, up superior.
   view.setOrientation(qMRMLSliceView::Sagittal);
   view.setSliceThrough(12, 0, 0);
