@@ -46,8 +46,8 @@ def::Correspondence ParseCost(const std::string& name)
 int RegisterFfdCommand(const std::vector<std::string>& argv)
 {
   Arguments args(argv,
-    { "moving", "fixed", "out", "init", "spacing", "grid-fraction", "control-points", "bending", "max-iterations",
-      "levels", "cost" },
+    { "moving", "fixed", "out", "init", "spacing", "grid-fraction", "control-points", "bending", "membrane",
+      "displacement", "jacobian-floor", "max-iterations", "levels", "cost" },
     { "json" });
   if (!args.Positionals().empty())
   {
@@ -91,6 +91,34 @@ int RegisterFfdCommand(const std::vector<std::string>& argv)
   if (!(options.bendingWeight >= 0.0))
   {
     throw UsageError("option --bending expects a weight >= 0");
+  }
+  options.membraneWeight = args.GetDouble("membrane", options.membraneWeight);
+  if (!(options.membraneWeight >= 0.0))
+  {
+    throw UsageError("option --membrane expects a weight >= 0");
+  }
+  if (args.Has("displacement"))
+  {
+    options.displacementWeight = args.GetDouble("displacement", 0.0);
+    if (!(*options.displacementWeight >= 0.0))
+    {
+      throw UsageError("option --displacement expects a weight >= 0");
+    }
+  }
+  if (args.Has("jacobian-floor"))
+  {
+    if (args.Get("jacobian-floor") == "none")
+    {
+      options.jacobianFloor.reset();
+    }
+    else
+    {
+      options.jacobianFloor = args.GetDouble("jacobian-floor", 0.2);
+      if (!(*options.jacobianFloor < 1.0))
+      {
+        throw UsageError("option --jacobian-floor expects a number below 1, or none");
+      }
+    }
   }
   options.maximumIterations = args.GetInt("max-iterations", options.maximumIterations);
   if (options.maximumIterations < 1)
@@ -145,6 +173,16 @@ int RegisterFfdCommand(const std::vector<std::string>& argv)
   doc["gridSpacing"] = { ffd.grid.spacing[0], ffd.grid.spacing[1], ffd.grid.spacing[2] };
   doc["gridOrigin"] = { ffd.grid.origin[0], ffd.grid.origin[1], ffd.grid.origin[2] };
   doc["bendingWeight"] = options.bendingWeight;
+  doc["membraneWeight"] = options.membraneWeight;
+  if (options.displacementWeight)
+  {
+    doc["displacementWeight"] = *options.displacementWeight;
+  }
+  if (options.jacobianFloor)
+  {
+    doc["jacobianFloor"] = *options.jacobianFloor;
+  }
+  doc["foldRejections"] = ffd.foldRejections;
   doc["cost"] = def::ToString(options.correspondence);
   doc["rmseBefore"] = ffd.rmseBefore;
   doc["rmseAfter"] = ffd.rmseAfter;
@@ -157,11 +195,13 @@ int RegisterFfdCommand(const std::vector<std::string>& argv)
     std::to_string(result.NumberOfFixedPoints) + " fixed points, grid " + std::to_string(ffd.grid.size[0]) + " x " +
     std::to_string(ffd.grid.size[1]) + " x " + std::to_string(ffd.grid.size[2]) + " (spacing " +
     Fixed(ffd.grid.spacing[0], 2) + " x " + Fixed(ffd.grid.spacing[1], 2) + " x " + Fixed(ffd.grid.spacing[2], 2) +
-    " mm), bending " + Fixed(options.bendingWeight, 3) + ", cost " + def::ToString(options.correspondence));
+    " mm), bending " + Fixed(options.bendingWeight, 3) + ", membrane " + Fixed(options.membraneWeight, 3) +
+    ", cost " + def::ToString(options.correspondence));
   out.Line("RMSE " + Fixed(ffd.rmseBefore, 3) + " -> " + Fixed(ffd.rmseAfter, 3) + " mm, -dRMSE " +
     Fixed(ffd.relativeRmseReduction, 3));
   out.Line("Minimum Jacobian determinant " + Fixed(ffd.minimumJacobianDeterminant, 3) +
-    (ffd.minimumJacobianDeterminant <= 0.0 ? " (the deformation folds: raise --bending)" : " (no folding)"));
+    (ffd.minimumJacobianDeterminant <= 0.0 ? " (the deformation folds: raise --bending)" : " (no folding)") +
+    (ffd.foldRejections > 0 ? "; " + std::to_string(ffd.foldRejections) + " steps refused by the fold check" : ""));
   out.Line(std::to_string(ffd.iterations) + " iterations in " + Fixed(ffd.seconds, 2) + " s; " + ffd.message);
   WriteDataFile(result.OutputTransform, outPath);
   doc["output"] = outPath;
@@ -177,17 +217,20 @@ static std::vector<Command> DeformableCommands()
     { "register ffd", "B-spline free-form deformation of a model onto a point cloud",
       "Usage: lapnav register ffd --moving model --fixed cloud --out B.h5 [--init T.h5]\n"
       "                           [--spacing MM | --grid-fraction F | --control-points N]\n"
-      "                           [--bending W] [--max-iterations N] [--levels L]\n"
+      "                           [--bending W] [--membrane W] [--displacement W]\n"
+      "                           [--jacobian-floor F|none] [--max-iterations N] [--levels L]\n"
       "                           [--cost moving-to-fixed|fixed-to-moving|symmetric] [--json]\n\n"
       "Deforms the moving points (model vertices, point cloud or markups; world RAS,\n"
       "after --init) with a cubic B-spline grid to fit the fixed cloud, and writes the\n"
       "grid as an ITK B-spline transform (.h5/.tfm, as Slicer: the grid is the transform\n"
       "to parent, so the model placed under it is deformed). Default grid spacing extent/15\n"
-      "on each axis, bending 0.1 (relative, needs no tuning), 3 coarse-to-fine levels, at\n"
-      "most 1000 iterations, cost moving-to-fixed; use fixed-to-moving when the cloud sees\n"
-      "only part of the organ. Prints the RMSE before and after, -dRMSE, the minimum\n"
-      "Jacobian determinant (<= 0: folding), iterations and time. Empty, NaN or flat inputs\n"
-      "are refused (exit 1).",
+      "on each axis; regularisation (relative weights, need no tuning): bending 1, membrane\n"
+      "0.1, displacement 0.01 (0.1 with --cost fixed-to-moving, which keeps the unseen part\n"
+      "rigid); steps that would bring det J below 0.2 are refused (--jacobian-floor none:\n"
+      "no check); 3 coarse-to-fine levels, at most 1000 iterations, cost moving-to-fixed;\n"
+      "use fixed-to-moving when the cloud sees only part of the organ. Prints the RMSE\n"
+      "before and after, -dRMSE, the minimum Jacobian determinant (<= 0: folding),\n"
+      "iterations and time. Empty, NaN or flat inputs are refused (exit 1).",
       RegisterFfdCommand },
   };
 }

@@ -270,7 +270,9 @@ struct BendingOperator
   Eigen::MatrixXd g[D][3];
   std::vector<std::pair<std::array<int, 3>, double>> terms;
 
-  explicit BendingOperator(const BSplineGrid<D>& grid)
+  // order 2: the thin-plate bending energy; order 1: the membrane energy
+  // integral sum_a (du/dx_a)^2 dV (first derivatives).
+  explicit BendingOperator(const BSplineGrid<D>& grid, int order = 2)
   {
     count = 1;
     for (int a = 0; a < D; ++a)
@@ -284,7 +286,18 @@ struct BendingOperator
         g[a][p] = Gram1D(grid.size[static_cast<size_t>(a)], p) * std::pow(s, 1.0 - 2.0 * p);
       }
     }
-    if constexpr (D == 3)
+    if (order == 1)
+    {
+      if constexpr (D == 3)
+      {
+        terms = { { { 1, 0, 0 }, 1.0 }, { { 0, 1, 0 }, 1.0 }, { { 0, 0, 1 }, 1.0 } };
+      }
+      else
+      {
+        terms = { { { 1, 0, 0 }, 1.0 }, { { 0, 1, 0 }, 1.0 } };
+      }
+    }
+    else if constexpr (D == 3)
     {
       terms = { { { 2, 0, 0 }, 1.0 }, { { 0, 2, 0 }, 1.0 }, { { 0, 0, 2 }, 1.0 }, { { 1, 1, 0 }, 2.0 },
         { { 1, 0, 1 }, 2.0 }, { { 0, 1, 1 }, 2.0 } };
@@ -566,11 +579,36 @@ void CheckOptions(const FfdOptions& options)
   {
     throw std::invalid_argument("FFD: option damping must be a finite number >= 0, got " + Number(options.damping));
   }
+  if (!(options.membraneWeight >= 0.0) || !std::isfinite(options.membraneWeight))
+  {
+    throw std::invalid_argument("FFD: option membraneWeight must be a finite number >= 0, got " +
+      Number(options.membraneWeight));
+  }
+  if (options.displacementWeight &&
+    (!(*options.displacementWeight >= 0.0) || !std::isfinite(*options.displacementWeight)))
+  {
+    throw std::invalid_argument("FFD: option displacementWeight must be a finite number >= 0, got " +
+      Number(*options.displacementWeight));
+  }
+  if (options.jacobianFloor && (!std::isfinite(*options.jacobianFloor) || *options.jacobianFloor >= 1.0))
+  {
+    throw std::invalid_argument("FFD: option jacobianFloor must be a finite number below 1, got " +
+      Number(*options.jacobianFloor));
+  }
   if (options.jacobianSamples < 2 || options.jacobianSamples > 1000)
   {
     throw std::invalid_argument("FFD: option jacobianSamples must be in 2..1000, got " +
       std::to_string(options.jacobianSamples));
   }
+}
+
+double DisplacementWeight(const FfdOptions& options)
+{
+  if (options.displacementWeight)
+  {
+    return *options.displacementWeight;
+  }
+  return options.correspondence == Correspondence::FixedToMoving ? 0.1 : 0.01;
 }
 
 template <int D>
@@ -649,13 +687,17 @@ FfdResultT<D> RegisterFfdT(const PointsT<D>& moving, const PointsT<D>& fixed, co
 
   {
     const long long controls = MakeGrid<D>(moving, options.grid).NumberOfControlPoints();
-    if (options.bendingWeight == 0.0 && n < controls)
+    if (options.bendingWeight == 0.0 && options.membraneWeight == 0.0 && DisplacementWeight(options) == 0.0 &&
+      n < controls)
     {
       throw std::invalid_argument("FFD: fewer moving points (" + std::to_string(n) + ") than control points (" +
-        std::to_string(controls) + ") and no bending regularisation: the deformation is undetermined; set a "
-        "bending weight > 0 or a coarser grid");
+        std::to_string(controls) + ") and no regularisation (bending, membrane and displacement weights 0): the "
+        "deformation is undetermined; set a weight > 0 or a coarser grid");
     }
   }
+  Vector boxLow;
+  Vector boxHigh;
+  BoundingBox<D>(moving, boxLow, boxHigh);
   int iterationsLeft = options.maximumIterations;
   BSplineGrid<D> previous;
   bool havePrevious = false;
@@ -705,17 +747,36 @@ FfdResultT<D> RegisterFfdT(const PointsT<D>& moving, const PointsT<D>& fixed, co
     const Eigen::VectorXd uniformQ = Eigen::VectorXd::Constant(nl, 1.0 / nl);
     const Eigen::VectorXd referenceDiagonal = w.Diagonal(uniformQ);
     const double traceA = referenceDiagonal.sum();
-    const BendingOperator<D> bendingOperator(grid);
+    // The regulariser: bending energy plus membrane energy, each scaled to
+    // the data term's trace times its weight. "bending" below means both.
+    const BendingOperator<D> bendingOperator(grid, 2);
+    const BendingOperator<D> membraneOperator(grid, 1);
     const Eigen::VectorXd rawBendingDiagonal = bendingOperator.Diagonal();
+    const Eigen::VectorXd rawMembraneDiagonal = membraneOperator.Diagonal();
     const double traceB = rawBendingDiagonal.sum();
+    const double traceM = rawMembraneDiagonal.sum();
     const double bendingScale = traceB > 0 ? options.bendingWeight * traceA / traceB : 0.0;
-    const Eigen::VectorXd bendingDiagonal = bendingScale * rawBendingDiagonal;
+    const double membraneScale = traceM > 0 ? options.membraneWeight * traceA / traceM : 0.0;
+    // Tikhonov: weight times the data trace per control point on |c_j|^2.
+    const double displacementScale = DisplacementWeight(options) * traceA / m;
+    const Eigen::VectorXd bendingDiagonal =
+      (bendingScale * rawBendingDiagonal + membraneScale * rawMembraneDiagonal).array() + displacementScale;
+    const bool regularised = bendingScale > 0.0 || membraneScale > 0.0 || displacementScale > 0.0;
     auto bending = [&](const Dense& coefficients) -> Dense {
-      if (bendingScale == 0.0)
+      Dense out = Dense::Zero(coefficients.rows(), D);
+      if (bendingScale > 0.0)
       {
-        return Dense::Zero(coefficients.rows(), D);
+        out += bendingScale * bendingOperator.Apply(coefficients);
       }
-      return bendingScale * bendingOperator.Apply(coefficients);
+      if (membraneScale > 0.0)
+      {
+        out += membraneScale * membraneOperator.Apply(coefficients);
+      }
+      if (displacementScale > 0.0)
+      {
+        out += displacementScale * coefficients;
+      }
+      return out;
     };
     // A tiny ridge keeps control points with no data and no bending defined (at zero).
     const double ridge = 1e-9 * traceA / m;
@@ -785,7 +846,7 @@ FfdResultT<D> RegisterFfdT(const PointsT<D>& moving, const PointsT<D>& fixed, co
       return y;
     };
     auto bendingEnergy = [&](const Dense& coefficients) {
-      return bendingScale == 0.0 ? 0.0 : coefficients.cwiseProduct(bending(coefficients)).sum();
+      return regularised ? coefficients.cwiseProduct(bending(coefficients)).sum() : 0.0;
     };
 
     deformed = deformedPoints(c);
@@ -798,6 +859,23 @@ FfdResultT<D> RegisterFfdT(const PointsT<D>& moving, const PointsT<D>& fixed, co
     {
       rest.row(i) = pts[static_cast<size_t>(i)].transpose();
     }
+    // Fold prevention: a step is accepted only if det(dT/dp) stays above the
+    // floor on the check samples (or, when the level starts below it, does
+    // not drop further); otherwise it is refused like a cost increase.
+    auto gridMinimumJacobian = [&](const Dense& coefficients) {
+      BSplineGrid<D> g = grid;
+      g.coefficients.resize(static_cast<size_t>(D) * m);
+      for (int a = 0; a < D; ++a)
+      {
+        for (int r = 0; r < m; ++r)
+        {
+          g.coefficients[static_cast<size_t>(a) * m + r] = coefficients(r, a);
+        }
+      }
+      return MinimumJacobianDeterminant<D>(g, boxLow, boxHigh, options.jacobianSamples);
+    };
+    const bool checkFolds = options.jacobianFloor.has_value();
+    double currentJacobian = checkFolds ? gridMinimumJacobian(c) : 1.0;
     bool levelConverged = false;
     const int levelBudget = iterationsLeft;
     int levelIterations = 0;
@@ -832,7 +910,21 @@ FfdResultT<D> RegisterFfdT(const PointsT<D>& moving, const PointsT<D>& fixed, co
       const double candidateCost = candidateData + bendingEnergy(candidate);
       ++levelIterations;
       --iterationsLeft;
-      if (candidateCost <= cost)
+      bool accept = candidateCost <= cost;
+      if (accept && checkFolds)
+      {
+        const double candidateJacobian = gridMinimumJacobian(candidate);
+        accept = candidateJacobian >= std::min(*options.jacobianFloor, currentJacobian);
+        if (accept)
+        {
+          currentJacobian = candidateJacobian;
+        }
+        else
+        {
+          ++result.foldRejections;
+        }
+      }
+      if (accept)
       {
         const double change = cost - candidateCost;
         c = candidate;

@@ -7,6 +7,19 @@
 // thesis's (extent/15 spacing, up to 1000 iterations), with analytic sparse
 // normal equations instead of a dense optimiser.
 //
+// Fold prevention (the organ's surface constrains the field only near it):
+// bending plus a membrane (first-derivative) and a small displacement
+// (Tikhonov) energy, so that the field decays to the rigid result away from
+// the data instead of extrapolating linearly (Terzopoulos, "Regularization of
+// inverse visual problems involving discontinuities", IEEE PAMI 8(4) 1986;
+// Bajcsy and Kovacic, CVGIP 46 1989); and a Levenberg-Marquardt step that
+// would bring det(dT/dp) below a floor on the check samples is refused like a
+// cost increase, so the result never folds there (the step-control variant of
+// the Jacobian constraints of Rohlfing et al., IEEE TMI 22(6) 2003, and Sdika,
+// IEEE TMI 27(2) 2008). Not a proof of injectivity between samples (that
+// would need Rueckert et al. 2006's bounded, composed levels, which one ITK
+// grid cannot hold).
+//
 // Grid ("fixed parameters" in ITK's words): size (control points per axis,
 // the 3 boundary nodes included), origin (control point 0), spacing and
 // direction; physical = origin + direction * diag(spacing) * index. A point is
@@ -105,7 +118,27 @@ struct FfdOptions
   /// Bending-energy weight, relative: the Gram matrix of the bending energy
   /// is scaled so that its trace equals the data term's, which makes the
   /// weight independent of units, point count and grid size. 0 disables it.
-  double bendingWeight = 0.1;
+  /// The default 1 (it was 0.1) keeps all 60 + 60 benchmark cases fold-free
+  /// at no cost in -dRMSE.
+  double bendingWeight = 1.0;
+  /// Membrane-energy weight (integral of the squared first derivatives of
+  /// the field), relative as bendingWeight. Bending energy alone leaves
+  /// affine fields free, so where there is no data the field extrapolates
+  /// linearly and folds; the membrane term makes it decay to the rigid
+  /// result there instead. 0 disables it.
+  double membraneWeight = 0.1;
+  /// Displacement (Tikhonov) weight on the squared control-point
+  /// displacements, relative to the data term's trace per control point:
+  /// pulls the field towards the rigid result where no data holds it
+  /// (partial views). 0 disables it. Unset: 0.1 with the fixed-to-moving
+  /// cost (the cloud sees part of the organ), 0.01 otherwise (every model
+  /// point has data; a stronger pull would flatten the interior).
+  std::optional<double> displacementWeight;
+  /// Fold prevention: a Levenberg-Marquardt step that would bring the
+  /// minimum of det(dT/dp) on the check samples (jacobianSamples^D over the
+  /// moving bounding box) below this is refused and lambda raised, as for a
+  /// step that raises the cost. Unset: no check (may fold).
+  std::optional<double> jacobianFloor = 0.2;
   Correspondence correspondence = Correspondence::MovingToFixed;
   /// Gauss-Newton steps (each recomputes the closest points), all levels together.
   int maximumIterations = 1000;
@@ -138,6 +171,7 @@ struct FfdResultT
   /// means the deformation folds.
   double minimumJacobianDeterminant = 1.0;
   int iterations = 0;        ///< Gauss-Newton steps taken
+  int foldRejections = 0;    ///< steps refused because they would fold (jacobianFloor)
   double seconds = 0.0;      ///< wall time of the registration
   bool converged = false;    ///< stopped on the cost tolerance
   std::string message;       ///< why it stopped, in words

@@ -127,11 +127,15 @@ TEST(DeformableCLI, BadInputAndUsage)
     { "register ffd --moving " + Q(dir.File("flat.vtp")) + " --fixed " + Q(dir.File("model.vtp")) + out, 1, "flat" },
     { "register ffd" + m + " --fixed " + Q(dir.File("nan.vtp")) + out, 1, "NaN" },
     { "register ffd" + m + " --fixed " + Q(dir.File("missing.vtp")) + out, 1, "missing.vtp" },
-    { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out + " --bending 0 --spacing 1", 1,
+    { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out +
+        " --bending 0 --membrane 0 --displacement 0 --spacing 1", 1,
       "fewer moving points" },
     { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out + " --spacing 2 --grid-fraction 5", 2,
       "only one of" },
     { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out + " --cost sideways", 2, "--cost" },
+    { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out + " --membrane -1", 2, "--membrane" },
+    { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")) + out + " --jacobian-floor 1.5", 2,
+      "--jacobian-floor expects a number below 1" },
     { "register ffd" + m + " --fixed " + Q(dir.File("model.vtp")), 2, "--out" },
   };
   for (const auto& c : cases)

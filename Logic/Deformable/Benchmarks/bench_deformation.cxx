@@ -8,8 +8,11 @@
 // closest-point RMSE reduction -dRMSE (the thesis's metric) and the true
 // TRE at the vertices and at internal targets. FFD and rigid ICP run on
 // every case; per level it prints medians and the Wilcoxon signed-rank test
-// of FFD against ICP; then 2-D (the projected outline), a partial noisy
-// view, E1 (grid spacing), E2 (iterations) and the anchor: ITK's own
+// of FFD against ICP, the minimum Jacobian determinant and the share of
+// folded cases; then 2-D (the projected outline), a partial noisy view (with
+// the true TRE over the seen and the unseen vertices apart), E1 (grid
+// spacing), E3 (what each fold-prevention option costs), E2 (iterations)
+// and the anchor (with its own fold check): ITK's own
 // B-spline registration of the point sets (itk::BSplineTransform,
 // EuclideanDistancePointSetToPointSetMetricv4, LBFGSOptimizerv4) on the same
 // grid, with our time and -dRMSE as ratios to it.
@@ -89,6 +92,7 @@ struct Case
   def::PointsT<D> trueVertices; ///< deformed model vertices (truth)
   def::PointsT<D> targets;      ///< internal targets (rest)
   def::PointsT<D> trueTargets;
+  std::vector<char> covered; ///< per vertex: seen by the fixed cloud (partial views only)
 };
 
 template <int D>
@@ -104,7 +108,29 @@ struct Outcome
   double seconds = 0.0;
   double minimumJacobian = 1.0;
   int iterations = 0;
+  // Partial views: mean true vertex TRE over the covered (seen) and the
+  // uncovered vertices, before and after.
+  double coveredBefore = 0.0;
+  double coveredAfter = 0.0;
+  double uncoveredBefore = 0.0;
+  double uncoveredAfter = 0.0;
 };
+
+template <int D>
+double MaskedMeanDistance(const def::PointsT<D>& a, const def::PointsT<D>& b, const std::vector<char>& mask, char want)
+{
+  double sum = 0.0;
+  int count = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+  {
+    if (mask[i] == want)
+    {
+      sum += (a[i] - b[i]).norm();
+      ++count;
+    }
+  }
+  return count > 0 ? sum / count : 0.0;
+}
 
 template <int D>
 Outcome<D> Evaluate(const Case<D>& c, const std::function<def::PointsT<D>(const def::PointsT<D>&)>& map,
@@ -119,6 +145,14 @@ Outcome<D> Evaluate(const Case<D>& c, const std::function<def::PointsT<D>(const 
   o.treAfter = MeanDistance<D>(map(c.moving), c.trueVertices);
   o.targetBefore = MeanDistance<D>(c.targets, c.trueTargets);
   o.targetAfter = MeanDistance<D>(map(c.targets), c.trueTargets);
+  if (!c.covered.empty())
+  {
+    const def::PointsT<D> after = map(c.moving);
+    o.coveredBefore = MaskedMeanDistance<D>(c.moving, c.trueVertices, c.covered, 1);
+    o.coveredAfter = MaskedMeanDistance<D>(after, c.trueVertices, c.covered, 1);
+    o.uncoveredBefore = MaskedMeanDistance<D>(c.moving, c.trueVertices, c.covered, 0);
+    o.uncoveredAfter = MaskedMeanDistance<D>(after, c.trueVertices, c.covered, 0);
+  }
   return o;
 }
 
@@ -237,7 +271,22 @@ Outcome<3> RunItk(const Case<3>& c, const def::FfdOptions& options, int iteratio
       std::fprintf(stderr, "ITK anchor: %s\n", e.GetDescription());
     }
   });
-  return Evaluate<3>(c,
+  // ITK's parameters have our layout (checked to 1e-9 mm in the unit test):
+  // the same fold check applies to its result.
+  const BSpline::ParametersType& parameters = transform->GetParameters();
+  for (size_t i = 0; i < grid.coefficients.size(); ++i)
+  {
+    grid.coefficients[i] = parameters[static_cast<unsigned>(i)];
+  }
+  Eigen::Vector3d low = c.moving.front();
+  Eigen::Vector3d high = low;
+  for (const auto& p : c.moving)
+  {
+    low = low.cwiseMin(p);
+    high = high.cwiseMax(p);
+  }
+  const double minimumJacobian = def::MinimumJacobianDeterminant<3>(grid, low, high, options.jacobianSamples);
+  Outcome<3> o = Evaluate<3>(c,
     [&](const def::Points3& points) {
       def::Points3 out;
       for (const auto& p : points)
@@ -252,6 +301,8 @@ Outcome<3> RunItk(const Case<3>& c, const def::FfdOptions& options, int iteratio
       return out;
     },
     seconds);
+  o.minimumJacobian = minimumJacobian;
+  return o;
 }
 
 double Median(std::vector<double> v)
@@ -292,7 +343,7 @@ void PrintLevelTable(const std::string& title, const std::vector<Case<D>>& cases
 {
   std::printf("\n%s\n", title.c_str());
   std::printf("level depth | -dRMSE FFD  ICP  FFD/ICP | p (Wilcoxon FFD>ICP) | vertex TRE mm: before  FFD   ICP"
-              " | target TRE mm: before  FFD | min det J | s/case FFD  ICP\n");
+              " | target TRE mm: before  FFD | min det J  folded | s/case FFD  ICP\n");
   std::vector<double> allReductionFfd;
   std::vector<double> allReductionIcp;
   for (int level = 0; level < 6; ++level)
@@ -318,17 +369,62 @@ void PrintLevelTable(const std::string& title, const std::vector<Case<D>>& cases
     const double mf = Median(rf);
     const double mi = Median(ri);
     std::vector<double> minimumJacobian = Collect<D>(f, [](const Outcome<D>& o) { return o.minimumJacobian; });
+    const long folded = std::count_if(minimumJacobian.begin(), minimumJacobian.end(), [](double j) { return j <= 0.0; });
+    char foldedText[48];
+    std::snprintf(foldedText, sizeof foldedText, "%ld/%zu", folded, minimumJacobian.size());
     std::printf("L%d   %4.0f  |     %.3f  %.3f  %6.1f  | %-20s |         %6.3f  %5.3f  %5.3f |         %6.3f  %5.3f |"
-                "   %.3f   |   %.3f  %.3f\n",
+                "  %6.3f  %6s |   %.3f  %.3f\n",
       level + 1, def::DeformationLevelAmplitudes[static_cast<size_t>(level)], mf, mi, mi > 0 ? mf / mi : 0.0,
       PValue(rf, ri).c_str(), Median(Collect<D>(f, [](const Outcome<D>& o) { return o.treBefore; })),
       Median(Collect<D>(f, [](const Outcome<D>& o) { return o.treAfter; })),
       Median(Collect<D>(r, [](const Outcome<D>& o) { return o.treAfter; })),
       Median(Collect<D>(f, [](const Outcome<D>& o) { return o.targetBefore; })),
       Median(Collect<D>(f, [](const Outcome<D>& o) { return o.targetAfter; })),
-      *std::min_element(minimumJacobian.begin(), minimumJacobian.end()),
+      *std::min_element(minimumJacobian.begin(), minimumJacobian.end()), foldedText,
       Median(Collect<D>(f, [](const Outcome<D>& o) { return o.seconds; })),
       Median(Collect<D>(r, [](const Outcome<D>& o) { return o.seconds; })));
+  }
+  if (!cases.empty() && !cases.front().covered.empty())
+  {
+    std::printf("partial view, mean true vertex TRE mm over the covered (seen) / uncovered vertices, and internal targets:\n");
+    std::printf("level | covered: before  FFD    ICP  | uncovered: before  FFD    ICP  | targets: before  FFD    ICP\n");
+    for (int level = 0; level < 6; ++level)
+    {
+      std::vector<Outcome<D>> f;
+      std::vector<Outcome<D>> r;
+      for (size_t i = 0; i < cases.size(); ++i)
+      {
+        if (cases[i].level == level)
+        {
+          f.push_back(ffd[i]);
+          r.push_back(icp[i]);
+        }
+      }
+      if (f.empty())
+      {
+        continue;
+      }
+      auto median = [](const std::vector<Outcome<D>>& v, double Outcome<D>::*field) {
+        return Median(Collect<D>(v, [field](const Outcome<D>& o) { return o.*field; }));
+      };
+      std::printf("L%d    |          %5.3f  %5.3f  %5.3f |            %5.3f  %5.3f  %5.3f |          %5.3f  %5.3f  %5.3f\n",
+        level + 1, median(f, &Outcome<D>::coveredBefore), median(f, &Outcome<D>::coveredAfter),
+        median(r, &Outcome<D>::coveredAfter), median(f, &Outcome<D>::uncoveredBefore),
+        median(f, &Outcome<D>::uncoveredAfter), median(r, &Outcome<D>::uncoveredAfter),
+        median(f, &Outcome<D>::targetBefore), median(f, &Outcome<D>::targetAfter), median(r, &Outcome<D>::targetAfter));
+    }
+    double sums[6] = { 0, 0, 0, 0, 0, 0 };
+    for (const auto& o : ffd)
+    {
+      sums[0] += o.coveredBefore;
+      sums[1] += o.coveredAfter;
+      sums[2] += o.uncoveredBefore;
+      sums[3] += o.uncoveredAfter;
+      sums[4] += o.targetBefore;
+      sums[5] += o.targetAfter;
+    }
+    std::printf("all   | FFD changes the mean true TRE by %+.0f %% covered, %+.0f %% uncovered, %+.0f %% at internal targets\n",
+      -100.0 * (1.0 - sums[1] / sums[0]), -100.0 * (1.0 - sums[3] / sums[2]), -100.0 * (1.0 - sums[5] / sums[4]));
   }
   const std::vector<double> treBefore = Collect<D>(ffd, [](const Outcome<D>& o) { return o.treBefore; });
   const std::vector<double> treAfter = Collect<D>(ffd, [](const Outcome<D>& o) { return o.treAfter; });
@@ -390,7 +486,8 @@ Kidney LoadKidney(const std::string& path)
 
 // Keeps the part of the deformed surface a laparoscope above `location` sees
 // and adds Gaussian noise.
-def::Points3 PartialNoisy(const Kidney& k, const def::Points3& deformed, int location, double noise, unsigned seed)
+def::Points3 PartialNoisy(const Kidney& k, const def::Points3& deformed, int location, double noise, unsigned seed,
+  std::vector<char>& covered)
 {
   reg::Surface s;
   s.points = deformed;
@@ -399,20 +496,28 @@ def::Points3 PartialNoisy(const Kidney& k, const def::Points3& deformed, int loc
   reg::Surface visible = reg::VisiblePart(s, eye);
   std::mt19937_64 random(seed);
   std::normal_distribution<double> gauss(0.0, noise);
+  // The visible points are copies of deformed vertices: mark those as covered.
+  reg::PointLocator locator(deformed);
+  covered.assign(deformed.size(), 0);
   def::Points3 out;
   for (const auto& p : visible.points)
   {
+    const reg::ClosestPoint c = locator.Nearest(p);
+    if (c.squaredDistance < 1e-12)
+    {
+      covered[static_cast<size_t>(c.index)] = 1;
+    }
     out.push_back(p + Eigen::Vector3d(gauss(random), gauss(random), gauss(random)));
   }
   return out;
 }
 
-std::vector<Case<3>> MakeCases3(const Kidney& k, bool partial)
+std::vector<Case<3>> MakeCases3(const Kidney& k, bool partial, int minimumLevel)
 {
   std::vector<Case<3>> cases;
   for (int l = 0; l < Locations; ++l)
   {
-    for (int level = 0; level < 6; ++level)
+    for (int level = minimumLevel - 1; level < 6; ++level)
     {
       const int vertex = k.locations[static_cast<size_t>(l)];
       const auto deformation = def::ToolDeformation<3>(k.surface.points, vertex, k.normals[static_cast<size_t>(vertex)],
@@ -422,8 +527,14 @@ std::vector<Case<3>> MakeCases3(const Kidney& k, bool partial)
       c.level = level;
       c.moving = k.surface.points;
       c.trueVertices = deformation.Apply(c.moving);
-      c.fixed = partial ? PartialNoisy(k, c.trueVertices, vertex, 0.3, static_cast<unsigned>(100 * l + level))
-                        : c.trueVertices;
+      if (partial)
+      {
+        c.fixed = PartialNoisy(k, c.trueVertices, vertex, 0.3, static_cast<unsigned>(100 * l + level), c.covered);
+      }
+      else
+      {
+        c.fixed = c.trueVertices;
+      }
       c.targets = k.targets;
       c.targets.push_back(k.surface.points[static_cast<size_t>(vertex)] - 5.0 * k.normals[static_cast<size_t>(vertex)]);
       c.trueTargets = deformation.Apply(c.targets);
@@ -433,7 +544,7 @@ std::vector<Case<3>> MakeCases3(const Kidney& k, bool partial)
   return cases;
 }
 
-std::vector<Case<2>> MakeCases2(const Kidney& k)
+std::vector<Case<2>> MakeCases2(const Kidney& k, int minimumLevel)
 {
   // The outline projected on the kidney's two longest principal axes.
   const regtest::Frame frame = regtest::PrincipalFrame(k.surface.points);
@@ -450,7 +561,7 @@ std::vector<Case<2>> MakeCases2(const Kidney& k)
   std::vector<Case<2>> cases;
   for (int l = 0; l < Locations; ++l)
   {
-    for (int level = 0; level < 6; ++level)
+    for (int level = minimumLevel - 1; level < 6; ++level)
     {
       const int vertex = locations[static_cast<size_t>(l)];
       const auto deformation = def::ToolDeformation<2>(outline, vertex, normals[static_cast<size_t>(vertex)],
@@ -487,7 +598,8 @@ void RunTable(const std::string& title, const std::vector<Case<D>>& cases, const
 
 void PrintSweepRow(const std::string& label, const std::vector<Outcome<3>>& outcomes, const std::string& extra = "")
 {
-  std::printf("  %-22s | -dRMSE %.3f | vertex TRE %.3f mm | target TRE %.3f mm | min det J %.3f | %.3f s/case%s\n",
+  const long folded = std::count_if(outcomes.begin(), outcomes.end(), [](const Outcome<3>& o) { return o.minimumJacobian <= 0.0; });
+  std::printf("  %-22s | -dRMSE %.3f | vertex TRE %.3f mm | target TRE %.3f mm | min det J %6.3f, folded %ld/%zu | %.3f s/case%s\n",
     label.c_str(), Median(Collect<3>(outcomes, [](const Outcome<3>& o) { return o.reduction; })),
     Median(Collect<3>(outcomes, [](const Outcome<3>& o) { return o.treAfter; })),
     Median(Collect<3>(outcomes, [](const Outcome<3>& o) { return o.targetAfter; })),
@@ -495,7 +607,7 @@ void PrintSweepRow(const std::string& label, const std::vector<Outcome<3>>& outc
       auto v = Collect<3>(outcomes, [](const Outcome<3>& o) { return o.minimumJacobian; });
       return *std::min_element(v.begin(), v.end());
     }(),
-    Median(Collect<3>(outcomes, [](const Outcome<3>& o) { return o.seconds; })), extra.c_str());
+    folded, outcomes.size(), Median(Collect<3>(outcomes, [](const Outcome<3>& o) { return o.seconds; })), extra.c_str());
 }
 
 // Before / after picture of one case: the model coloured by its closest-point
@@ -548,8 +660,8 @@ void WritePicture(const Kidney& k, const Case<3>& c, const def::FfdOptions& opti
   vtkRenderer* renderers[2] = { left, right };
   char text[2][160];
   std::snprintf(text[0], sizeof text[0], "%s: RMSE %.2f mm", titles[0], result.rmseBefore);
-  std::snprintf(text[1], sizeof text[1], "%s: RMSE %.3f mm, -dRMSE %.3f, %.2f s", titles[1], result.rmseAfter,
-    result.relativeRmseReduction, result.seconds);
+  std::snprintf(text[1], sizeof text[1], "%s: RMSE %.3f mm, -dRMSE %.3f, min det J %.2f", titles[1], result.rmseAfter,
+    result.relativeRmseReduction, result.minimumJacobianDeterminant);
   for (int side = 0; side < 2; ++side)
   {
     vtkNew<vtkPolyDataMapper> mapper;
@@ -598,6 +710,9 @@ int main(int argc, char** argv)
   int itkCases = 6;
   std::string picture;
   std::string only; // "", "3d", "2d", "partial", "sweeps" or "anchor"
+  def::FfdOptions defaults;
+  int minimumLevel = 1; // cases from this level on (1..6)
+  std::vector<int> itkIterationCounts = { 100, 400 };
   auto run = [&](const char* part) { return only.empty() || only == part; };
   for (int i = 1; i < argc; ++i)
   {
@@ -617,9 +732,42 @@ int main(int argc, char** argv)
     {
       itkCases = std::atoi(argv[++i]);
     }
+    else if (std::strcmp(argv[i], "--min-level") == 0 && i + 1 < argc)
+    {
+      minimumLevel = std::atoi(argv[++i]);
+    }
+    else if (std::strcmp(argv[i], "--bending") == 0 && i + 1 < argc)
+    {
+      defaults.bendingWeight = std::atof(argv[++i]);
+    }
+    else if (std::strcmp(argv[i], "--displacement") == 0 && i + 1 < argc)
+    {
+      defaults.displacementWeight = std::atof(argv[++i]);
+    }
+    else if (std::strcmp(argv[i], "--itk-iterations") == 0 && i + 1 < argc)
+    {
+      itkIterationCounts = { std::atoi(argv[++i]) };
+    }
+    else if (std::strcmp(argv[i], "--membrane") == 0 && i + 1 < argc)
+    {
+      defaults.membraneWeight = std::atof(argv[++i]);
+    }
+    else if (std::strcmp(argv[i], "--floor") == 0 && i + 1 < argc)
+    {
+      const std::string v = argv[++i];
+      if (v == "none")
+      {
+        defaults.jacobianFloor.reset();
+      }
+      else
+      {
+        defaults.jacobianFloor = std::atof(v.c_str());
+      }
+    }
     else
     {
-      std::fprintf(stderr, "usage: bench_deformation [--quick] [--itk-cases N] [--picture out.png] [--only 3d|2d|partial|sweeps|anchor]\n");
+      std::fprintf(stderr, "usage: bench_deformation [--quick] [--itk-cases N] [--picture out.png]"
+                           " [--only 3d|2d|partial|sweeps|anchor] [--min-level 1..6] [--bending W] [--membrane W] [--displacement W] [--floor F|none] [--itk-iterations N]\n");
       return 2;
     }
   }
@@ -637,21 +785,30 @@ int main(int argc, char** argv)
     low = low.cwiseMin(p);
     high = high.cwiseMax(p);
   }
-  def::FfdOptions defaults;
   const def::BSplineGrid3 grid = def::MakeGrid<3>(kidney.surface.points, defaults.grid);
   std::printf("bench_deformation: kidney %zu vertices, %zu triangles, extent %.1f x %.1f x %.1f mm; %u hardware threads;"
-              " FFD defaults: spacing extent/%.0f (grid %d x %d x %d), bending %.3g, <= %d iterations, tolerance %.0e\n",
+              " FFD: spacing extent/%.0f (grid %d x %d x %d), bending %.3g, membrane %.3g, displacement %.3g (-1: by cost), det J floor %s, <= %d iterations,"
+              " tolerance %.0e\n",
     kidney.surface.points.size(), kidney.surface.triangles.size(), high.x() - low.x(), high.y() - low.y(),
     high.z() - low.z(), std::thread::hardware_concurrency(), defaults.grid.gridFraction, grid.size[0], grid.size[1],
-    grid.size[2], defaults.bendingWeight, defaults.maximumIterations, defaults.relativeCostTolerance);
+    grid.size[2], defaults.bendingWeight, defaults.membraneWeight,
+    defaults.displacementWeight ? *defaults.displacementWeight : -1.0,
+    defaults.jacobianFloor ? std::to_string(*defaults.jacobianFloor).c_str() : "none", defaults.maximumIterations,
+    defaults.relativeCostTolerance);
   std::printf("cases: %d locations x 6 levels (L1-L6 depth 2..12 mm, Gaussian sigma %.0f mm; even locations indent, odd"
               " push); ICP = rigid point-to-point, 100 iterations\n",
     Locations, Sigma);
 
-  std::vector<Case<3>> full = MakeCases3(kidney, false);
+  std::vector<Case<3>> full = MakeCases3(kidney, false, minimumLevel);
   if (!picture.empty())
   {
-    WritePicture(kidney, full[3 * 6 + 3], defaults, picture);
+    for (const auto& c : full)
+    {
+      if (c.location == 3 && c.level == 3)
+      {
+        WritePicture(kidney, c, defaults, picture);
+      }
+    }
     return 0;
   }
   if (quick)
@@ -664,7 +821,7 @@ int main(int argc, char** argv)
   }
   if (!quick && run("2d"))
   {
-    std::vector<Case<2>> outline = MakeCases2(kidney);
+    std::vector<Case<2>> outline = MakeCases2(kidney, minimumLevel);
     std::printf("\n2-D outline: %zu points (silhouette on the two longest principal axes, 0.5 mm pixels)\n",
       outline.front().moving.size());
     RunTable<2>("2-D, projected outline", outline, defaults);
@@ -673,7 +830,7 @@ int main(int argc, char** argv)
   {
     def::FfdOptions partialOptions = defaults;
     partialOptions.correspondence = def::Correspondence::FixedToMoving;
-    std::vector<Case<3>> partial = MakeCases3(kidney, true);
+    std::vector<Case<3>> partial = MakeCases3(kidney, true, minimumLevel);
     RunTable<3>("3-D, visible part only (laparoscope above the location), 0.3 mm noise, fixed-to-moving cost", partial,
       partialOptions);
   }
@@ -714,6 +871,90 @@ int main(int argc, char** argv)
     }
     PrintSweepRow(g.first, outcomes);
   }
+  // E3: what each fold-prevention option costs, on the level that folded
+  // most with the old defaults (L6), full surface and partial view.
+  {
+    def::FfdOptions old;
+    old.bendingWeight = 0.1;
+    old.membraneWeight = 0.0;
+    old.displacementWeight = 0.0;
+    old.jacobianFloor.reset();
+    std::vector<std::pair<std::string, def::FfdOptions>> variants;
+    variants.emplace_back("old: bending 0.1 only", old);
+    def::FfdOptions o = old;
+    o.bendingWeight = 1.0;
+    variants.emplace_back("bending 1", o);
+    o = old;
+    o.membraneWeight = 0.1;
+    variants.emplace_back("+ membrane 0.1", o);
+    o = old;
+    o.displacementWeight = 0.1;
+    variants.emplace_back("+ displacement 0.1", o);
+    o = old;
+    o.jacobianFloor = 0.2;
+    variants.emplace_back("+ det J floor 0.2", o);
+    o = defaults;
+    o.jacobianFloor.reset();
+    variants.emplace_back("defaults, no floor", o);
+    variants.emplace_back("defaults", defaults);
+    std::vector<Case<3>> hard;
+    for (const auto& c : full)
+    {
+      if (c.level == 5)
+      {
+        hard.push_back(c);
+      }
+    }
+    std::printf("\nE3: fold prevention on L6 (12 mm), %zu cases, full surface (defaults: bending %.3g, membrane"
+                " %.3g, displacement by cost, floor %s)\n",
+      hard.size(), defaults.bendingWeight, defaults.membraneWeight,
+      defaults.jacobianFloor ? std::to_string(*defaults.jacobianFloor).c_str() : "none");
+    for (const auto& v : variants)
+    {
+      std::vector<Outcome<3>> outcomes;
+      for (const auto& c : hard)
+      {
+        outcomes.push_back(RunFfd<3>(c, v.second));
+      }
+      PrintSweepRow(v.first, outcomes);
+    }
+    std::vector<Case<3>> partialHard;
+    for (const auto& c : MakeCases3(kidney, true, 6))
+    {
+      partialHard.push_back(c);
+    }
+    std::printf("E3: the same, visible part only (fixed-to-moving cost), %zu cases\n", partialHard.size());
+    for (const auto& v : variants)
+    {
+      def::FfdOptions po = v.second;
+      po.correspondence = def::Correspondence::FixedToMoving;
+      std::vector<Outcome<3>> outcomes;
+      for (const auto& c : partialHard)
+      {
+        outcomes.push_back(RunFfd<3>(c, po));
+      }
+      char extra[96];
+      std::snprintf(extra, sizeof extra, " | uncovered TRE %.3f mm",
+        Median(Collect<3>(outcomes, [](const Outcome<3>& x) { return x.uncoveredAfter; })));
+      PrintSweepRow(v.first, outcomes, extra);
+    }
+    if (!defaults.displacementWeight)
+    {
+      def::FfdOptions po = defaults;
+      po.correspondence = def::Correspondence::FixedToMoving;
+      po.displacementWeight = 0.01;
+      std::vector<Outcome<3>> outcomes;
+      for (const auto& c : partialHard)
+      {
+        outcomes.push_back(RunFfd<3>(c, po));
+      }
+      char extra[96];
+      std::snprintf(extra, sizeof extra, " | uncovered TRE %.3f mm",
+        Median(Collect<3>(outcomes, [](const Outcome<3>& x) { return x.uncoveredAfter; })));
+      PrintSweepRow("defaults, displ. 0.01", outcomes, extra);
+    }
+  }
+
   std::printf("\nE2: iterations on L4 (8 mm), cost tolerance 0 (every iteration runs)\n");
   for (int iterations : { 1, 10, 100, 1000 })
   {
@@ -736,7 +977,7 @@ int main(int argc, char** argv)
     std::printf("\nAnchor: ITK 5.2 BSplineTransform + EuclideanDistancePointSetToPointSetMetricv4 + LBFGSOptimizerv4,"
                 " same grid, %d cases (locations 0-%d, L1-L6)\n",
       anchorCount, (anchorCount - 1) / 6);
-    for (int itkIterations : { 100, 400 })
+    for (int itkIterations : itkIterationCounts)
     {
       std::vector<Outcome<3>> ours;
       std::vector<Outcome<3>> theirs;

@@ -70,6 +70,18 @@ double MeanError(const def::BSplineGrid<D>& estimated, const def::BSplineGrid<D>
     sum += (estimated.Transform(p) - truth.Transform(p)).norm();
   return sum / points.size();
 }
+
+// Random coefficients at every node make a field far rougher than an organ's
+// (the defaults' bending, membrane and displacement prior is for those), so
+// the recovery tests use light regularisation: they measure the fit, not the prior.
+def::FfdOptions LightRegularisation()
+{
+  def::FfdOptions options;
+  options.bendingWeight = 0.01;
+  options.membraneWeight = 0.0;
+  options.displacementWeight = 0.0;
+  return options;
+}
 } // namespace
 
 TEST(FreeFormDeformation, GridFollowsItkSupportRule)
@@ -216,7 +228,7 @@ TEST(FreeFormDeformation, BendingEnergyClosedForms)
 TEST(FreeFormDeformation, RecoversKnownDeformation3D)
 {
   const def::Points3 moving = Lattice3(12, 4.0);
-  def::FfdOptions options;
+  def::FfdOptions options = LightRegularisation();
   options.relativeCostTolerance = 1e-6; // run to convergence: the answer is exact
   const def::BSplineGrid3 truth = RandomField<3>(def::MakeGrid<3>(moving, options.grid), 1.5, 21);
   const def::Points3 fixed = def::TransformPoints<3>(truth, moving);
@@ -233,7 +245,7 @@ TEST(FreeFormDeformation, RecoversKnownDeformation3D)
 TEST(FreeFormDeformation, RecoversKnownDeformationCoarseToFine)
 {
   const def::Points3 moving = Lattice3(12, 4.0);
-  def::FfdOptions options;
+  def::FfdOptions options = LightRegularisation();
   options.levels = 2;
   const def::BSplineGrid3 truth = RandomField<3>(def::MakeGrid<3>(moving, options.grid), 1.5, 22);
   const def::Points3 fixed = def::TransformPoints<3>(truth, moving);
@@ -244,11 +256,8 @@ TEST(FreeFormDeformation, RecoversKnownDeformationCoarseToFine)
 TEST(FreeFormDeformation, RecoversKnownDeformation2D)
 {
   const def::Points2 moving = Lattice2(30, 2.0);
-  def::FfdOptions options;
+  def::FfdOptions options = LightRegularisation();
   options.relativeCostTolerance = 1e-6;
-  // Random coefficients at every node bend a lot for a 2-D grid this fine:
-  // light regularisation, so the test measures recovery, not the prior.
-  options.bendingWeight = 0.01;
   const def::BSplineGrid2 truth = RandomField<2>(def::MakeGrid<2>(moving, options.grid), 0.8, 5);
   const def::Points2 fixed = def::TransformPoints<2>(truth, moving);
   const def::FfdResult2 result = def::RegisterFfd(moving, fixed, options);
@@ -259,7 +268,7 @@ TEST(FreeFormDeformation, RecoversKnownDeformation2D)
 TEST(FreeFormDeformation, SymmetricCostRecoversKnownDeformation)
 {
   const def::Points3 moving = Lattice3(10, 4.0);
-  def::FfdOptions options;
+  def::FfdOptions options = LightRegularisation();
   options.correspondence = def::Correspondence::Symmetric;
   const def::BSplineGrid3 truth = RandomField<3>(def::MakeGrid<3>(moving, options.grid), 1.2, 23);
   const def::FfdResult result = def::RegisterFfd(moving, def::TransformPoints<3>(truth, moving), options);
@@ -344,6 +353,12 @@ TEST(FreeFormDeformation, BadInputIsRefused)
       flat.emplace_back(i, j, 7.0);
   def::FfdOptions noBending;
   noBending.bendingWeight = 0.0;
+  noBending.membraneWeight = 0.0;
+  noBending.displacementWeight = 0.0;
+  def::FfdOptions negativeMembrane;
+  negativeMembrane.membraneWeight = -0.5;
+  def::FfdOptions nanDisplacement;
+  nanDisplacement.displacementWeight = std::nan("");
   def::FfdOptions negativeBending;
   negativeBending.bendingWeight = -1;
   def::FfdOptions badLevels;
@@ -362,6 +377,8 @@ TEST(FreeFormDeformation, BadInputIsRefused)
     { "flat cloud", flat, flat, {}, "flat" },
     { "fewer points than control points", good, good, noBending, "fewer moving points (125) than control points" },
     { "negative bending", good, good, negativeBending, "bendingWeight" },
+    { "negative membrane", good, good, negativeMembrane, "membraneWeight must be a finite number >= 0, got -0.5" },
+    { "NaN displacement", good, good, nanDisplacement, "displacementWeight must be a finite number >= 0" },
     { "levels", good, good, badLevels, "levels" },
     { "grid fraction", good, good, badFraction, "gridFraction" },
     { "control points", good, good, badCount, "controlPoints must be in 4..10000, got 3" },
