@@ -252,9 +252,11 @@ int main(int argc, char** argv)
       stages[0].Points, 1000.0 * otherOrder, otherOrder / anchor, otherPoints);
   }
   const double best = rows[1].Seconds;
-  // The anchor ran at 10.3 pairs/s on the idle machine: the goal in anchor units.
-  std::printf("default pipeline: %.1f pairs/s here, %.2f x the anchor's time (goal 10 pairs/s on the idle machine, "
-              "where the anchor makes 10.3: at most %.2f x anchor)\n",
-    1.0 / best, best / anchor, 10.3 / 10.0);
+  // The goal is absolute (10 pairs/s on this 2-core machine); the ratio is
+  // what stays comparable when the machine is busy: at the goal rate the
+  // pipeline may take (anchor rate / 10) times the anchor's time.
+  std::printf("default pipeline: %.1f pairs/s here, %.2f x the anchor's time (goal 10 pairs/s: at most %.2f x "
+              "anchor at this anchor rate)\n",
+    1.0 / best, best / anchor, (1.0 / anchor) / 10.0);
   return 0;
 }
