@@ -20,6 +20,7 @@
 #include "OffScreenPicture.h"
 #include "RegistrationTypes.h"
 #include "ReportPictures.h"
+#include "SamplePlayer.h"
 #include "Statistics.h"
 
 #include "vtkMRMLBSplineTransformNode.h"
@@ -168,8 +169,21 @@ void FillDeformation(vtkMRMLBSplineTransformNode* node, vtkPolyData* poly)
 
 int Demo(const std::vector<std::string>& argv)
 {
-  Arguments args(argv, { "out", "data" }, { "json" });
+  Arguments args(argv, { "out", "data", "seed", "deformation" }, { "json", "openigtlink", "ffd" });
   Output out(args.Flag("json"));
+  const int seed = args.GetInt("seed", 1);
+  if (seed < 1)
+  {
+    throw UsageError("--seed must be a positive integer, got " + args.Get("seed"));
+  }
+  // --ffd: the organ is pushed after the resection (--deformation mm at the
+  // incision, default 6) and traced again; the FFD refines the secondary registration.
+  const bool ffd = args.Flag("ffd");
+  const double pushMm = args.GetDouble("deformation", ffd ? 6.0 : 0.0);
+  if (!std::isfinite(pushMm) || pushMm < 0.0 || pushMm > 30.0)
+  {
+    throw UsageError("--deformation must be in [0, 30] mm, got " + args.Get("deformation"));
+  }
   fs::path data = args.Get("data", LAPNAV_DEFAULT_DATA_DIR);
   fs::path outDir = args.Get("out", "out/demo");
   auto need = [&](const std::string& rel) {
@@ -275,9 +289,39 @@ int Demo(const std::vector<std::string>& argv)
   progress.Update(0.45, "OR session");
   const StudyCase study = PrepareStudyCase(orKidney->GetPolyData(), nullptr);
   lapnav::simulation::SessionOptions sessionOptions;
-  sessionOptions.Seed = 1;
+  sessionOptions.Seed = static_cast<std::uint64_t>(seed);
+  sessionOptions.Deformation.Amplitude = pushMm;
+  sessionOptions.Deformation.TracePoints = ffd ? 400 : 0;
   vtkNew<vtkSlicerRegistrationWorkflowLogic> workflow;
-  const ParticipantResult session = RunParticipant(scene, orKidney, study, sessionOptions, 1, workflow);
+  // --openigtlink: the simulated tracker is served on loopback and the
+  // session read back through the OR's OpenIGTLink client. The player owns
+  // the server: it stops, and the port closes, when it goes out of scope,
+  // also when the session throws.
+  std::string transport = "simulated tracked-tool source (in process)";
+  nlohmann::json transportJson = { { "kind", "inProcess" } };
+  ParticipantResult session;
+  if (args.Flag("openigtlink"))
+  {
+    std::unique_ptr<lapnav::simulation::OpenIGTLinkSamplePlayer> player;
+    try
+    {
+      player = std::make_unique<lapnav::simulation::OpenIGTLinkSamplePlayer>();
+    }
+    catch (const std::exception& e)
+    {
+      throw Failure(std::string("--openigtlink: ") + e.what());
+    }
+    session = RunParticipant(scene, orKidney, study, sessionOptions, 1, workflow, player.get());
+    player->Stop();
+    transport = player->Description() + ", " + std::to_string(player->MessagesReceived()) + " messages (" +
+      std::to_string(player->MessagesSent()) + " sent; TRANSFORM per pose, STRING Pedal pressed/released per stroke)";
+    transportJson = { { "kind", "openigtlink" }, { "host", "127.0.0.1" }, { "port", player->Port() },
+      { "messagesSent", player->MessagesSent() }, { "messagesReceived", player->MessagesReceived() } };
+  }
+  else
+  {
+    session = RunParticipant(scene, orKidney, study, sessionOptions, 1, workflow);
+  }
 
   progress.Update(0.50, "saving");
   fs::create_directories(outDir);
@@ -366,8 +410,9 @@ int Demo(const std::vector<std::string>& argv)
   {
     increase.push_back(session.TreSecondary[i] - session.TrePrimary[i]);
   }
-  out.Line("Simulated OR session (seed 1) on " + orKidneySource + ", " + std::to_string(study.Targets.size()) +
+  out.Line("Simulated OR session (seed " + std::to_string(seed) + ") on " + orKidneySource + ", " + std::to_string(study.Targets.size()) +
     " pole targets:");
+  out.Line("  tracker:        " + transport);
   out.Line("  1-2 landmarks:  4 acquired in " + Fixed(session.TctLandmarks, 0) + " s; initial alignment FRE " +
     Fixed(session.FreInitial, 2) + " mm; TRE " + meanMax(session.TreInitial));
   out.Line("  3   surface:    " + std::to_string(session.SurfacePoints) + " points in " + Fixed(session.TctSurface, 0) +
@@ -376,10 +421,31 @@ int Demo(const std::vector<std::string>& argv)
     " s and stored in model coordinates");
   out.Line("  5   secondary:  re-acquired in " + Fixed(session.TctSecondary, 0) + " s; FRE " +
     Fixed(session.FreSecondary, 2) + " mm; TRE " + meanMax(session.TreSecondary));
+  if (session.Refined)
+  {
+    out.Line("  5b  FFD refinement: " + std::to_string(session.RefinementPoints) + " points traced after a " +
+      Fixed(pushMm, 1) + " mm push in " + Fixed(session.TctRefinement, 0) + " s; surface RMSE " +
+      Fixed(session.RefinementRmseBefore, 2) + " -> " + Fixed(session.RefinementRmseAfter, 2) + " mm, min det J " +
+      Fixed(session.RefinementMinimumJacobian, 2) + "; TRE " + meanMax(session.TreRefined));
+  }
+  else if (pushMm > 0.0)
+  {
+    out.Line("  (the organ was pushed " + Fixed(pushMm, 1) + " mm after the resection; the secondary TRE is "
+             "measured against the pushed targets)");
+  }
   out.Line("  TRE increase primary -> secondary: " + Fixed(lapnav::metrics::Mean(increase), 2) +
     " mm (Fitzpatrick predicts an RMS secondary error of " + Fixed(session.MeanPredicted, 2) +
     " mm from fiducial noise alone)");
-  doc["session"] = { { "model", orKidneySource }, { "targets", study.TargetLabels },
+  if (session.Refined)
+  {
+    doc["refinement"] = { { "deformationMm", pushMm }, { "surfacePoints", session.RefinementPoints },
+      { "rmseBefore", session.RefinementRmseBefore }, { "rmseAfter", session.RefinementRmseAfter },
+      { "minimumJacobianDeterminant", session.RefinementMinimumJacobian }, { "tctSeconds", session.TctRefinement },
+      { "tre", session.TreRefined } };
+  }
+  doc["session"] = { { "model", orKidneySource }, { "seed", seed }, { "transport", transportJson },
+    { "deformationMm", pushMm },
+    { "targets", study.TargetLabels },
     { "tre", { { "initialAlignment", session.TreInitial }, { "primary", session.TrePrimary },
                { "secondary", session.TreSecondary } } },
     { "predictedSecondaryRms", session.MeanPredicted }, { "fre", { { "initialAlignment", session.FreInitial },
@@ -502,7 +568,7 @@ static std::vector<Command> DemoCommands()
 {
   return {
     { "demo", "run the pipeline on the bundled sample case (no hardware needed)",
-      "Usage: lapnav demo [--out DIR] [--data DIR] [--json]\n\n"
+      "Usage: lapnav demo [--out DIR] [--data DIR] [--seed N] [--openigtlink] [--ffd] [--deformation MM] [--json]\n\n"
       "Builds a scene from the sample case in ../shared/data (CT, label map as a segmentation,\n"
       "kidney and tumour models, landmarks, the kidney's vertices as a point cloud, a linear and a\n"
       "B-spline transform in a hierarchy), saves it to DIR/scene.mrml (default out/demo) and\n"
@@ -511,7 +577,18 @@ static std::vector<Command> DemoCommands()
       "kidney's model from the CT's label map and its pole targets, and plays a simulated OR session\n"
       "(landmarks, initial alignment, surface tracing, ICP, fiducial storage, secondary registration)\n"
       "through the registration workflow into the scene; DIR/report/report.html shows the TRE per\n"
-      "target (pictures need an X display: scripts/demo runs under xvfb-run).",
+      "target (pictures need an X display: scripts/demo runs under xvfb-run).\n\n"
+      "  --seed N       the simulated session's seed (default 1)\n"
+      "  --openigtlink  serve the simulated tracker over OpenIGTLink on 127.0.0.1 (an ephemeral\n"
+      "                 port) and read the session back through the OR's OpenIGTLink client:\n"
+      "                 one TRANSFORM message per pose, a STRING 'Pedal' pressed/released around\n"
+      "                 each stroke. Same seed, same TREs as without it (to 1e-4 mm: poses travel\n"
+      "                 as float32). The server stops when the demo ends.\n"
+      "  --ffd          after the secondary registration the organ is pushed (--deformation, default\n"
+      "                 6 mm at the incision), 400 surface points are traced again, and the FFD\n"
+      "                 refines the secondary registration (TRE against the pushed targets)\n"
+      "  --deformation MM  the post-resection push (0-30 mm); without --ffd the rigid secondary\n"
+      "                 registration is measured against the pushed targets",
       Demo },
   };
 }

@@ -6,12 +6,14 @@
 #include "lapnavSceneIO.h"
 #include "lapnavWorkflowSession.h"
 
+#include "vtkSlicerRegistrationReportLogic.h"
 #include "vtkSlicerRegistrationWorkflowLogic.h"
 
 #include "FiducialErrors.h"
 #include "RegistrationErrors.h"
 #include "RegistrationVtk.h"
 #include "ReportPictures.h"
+#include "SamplePlayer.h"
 #include "Statistics.h"
 #include "StudyTargets.h"
 
@@ -40,6 +42,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -58,38 +61,6 @@ namespace
 std::string Pad(const std::string& s, size_t width)
 {
   return s.size() >= width ? s : s + std::string(width - s.size(), ' ');
-}
-
-reg::Points ControlPoints(vtkMRMLMarkupsFiducialNode* list, std::vector<std::string>* labels = nullptr)
-{
-  reg::Points points;
-  if (!list)
-  {
-    return points;
-  }
-  for (const auto& c : list->GetControlPoints())
-  {
-    if (c.PositionStatus == vtkMRMLMarkupsNode::PositionDefined)
-    {
-      points.push_back(Eigen::Vector3d(c.Position[0], c.Position[1], c.Position[2]));
-      if (labels)
-      {
-        labels->push_back(c.Label);
-      }
-    }
-  }
-  return points;
-}
-
-Eigen::Matrix4d Matrix(vtkMRMLNode* node)
-{
-  auto* t = vtkMRMLLinearTransformNode::SafeDownCast(node);
-  vtkNew<vtkMatrix4x4> m;
-  if (t)
-  {
-    t->GetMatrixTransformToParent(m);
-  }
-  return reg::FromVtkMatrix(m);
 }
 
 vtkMRMLLinearTransformNode* AddTransform(vtkMRMLScene* scene, const std::string& name, const Eigen::Matrix4d& m)
@@ -164,8 +135,9 @@ StudyCase PrepareStudyCase(vtkPolyData* organ, vtkPolyData* tumour)
   return study;
 }
 
+
 ParticipantResult RunParticipant(vtkMRMLScene* scene, vtkMRMLModelNode* model, const StudyCase& study,
-  const sim::SessionOptions& options, int participant, Workflow* logic)
+  const sim::SessionOptions& options, int participant, Workflow* logic, sim::SamplePlayer* player)
 {
   logic->SetMRMLScene(scene);
   vtkMRMLScriptedModuleNode* node = logic->StartWorkflow(model);
@@ -205,7 +177,8 @@ ParticipantResult RunParticipant(vtkMRMLScene* scene, vtkMRMLModelNode* model, c
   node->SetParameter("simulatedPointerFle", fle.str());
   node->SetParameter("simulationSeed", std::to_string(options.Seed));
 
-  Workflow::SessionReport report = logic->PlaySimulatedSession(session);
+  Workflow::SessionReport report =
+    player ? logic->PlaySession(session, *player) : logic->PlaySimulatedSession(session);
   if (!report.Success)
   {
     throw Failure("participant " + std::to_string(participant) + " (seed " + std::to_string(options.Seed) +
@@ -214,6 +187,44 @@ ParticipantResult RunParticipant(vtkMRMLScene* scene, vtkMRMLModelNode* model, c
   ParticipantResult r;
   r.Participant = participant;
   r.Seed = options.Seed;
+  if (options.Deformation.Amplitude > 0.0)
+  {
+    // The organ was pushed after the resection: the true targets are where
+    // the push put them (tracker coordinates), not where the rigid
+    // GroundTruthSecondary takes them. Kept in the scene as the report
+    // logic's measured targets, so `lapnav run` and the TRE panel use them too.
+    const lapnav::registration::Points moved = sim::TrueSecondaryPositions(session, study.Targets);
+    auto* truth = vtkMRMLMarkupsFiducialNode::SafeDownCast(
+      scene->AddNewNodeByClass("vtkMRMLMarkupsFiducialNode", "TrueTargetsAfterResection"));
+    for (size_t i = 0; i < moved.size(); ++i)
+    {
+      truth->AddControlPoint(moved[i].data(), study.TargetLabels[i]);
+    }
+    truth->CreateDefaultDisplayNodes();
+    node->SetNodeReferenceID(vtkSlicerRegistrationReportLogic::MeasuredTargetsSecondaryRole(), truth->GetID());
+  }
+  if (!session.PostResectionTrace.empty())
+  {
+    lapnav::registration::Points trace;
+    for (const sim::PointerSample& sample : session.PostResectionTrace)
+    {
+      trace.push_back(sample.Tip);
+    }
+    Workflow::Result started = logic->StartStep(session.RefinementStart);
+    Workflow::Result refined =
+      started.Success ? logic->RefineSecondary(trace, session.PostResectionTrace.back().Timestamp) : started;
+    if (!refined.Success)
+    {
+      throw Failure("participant " + std::to_string(participant) + " (seed " + std::to_string(options.Seed) +
+        "): the FFD refinement was refused: " + refined.Message);
+    }
+    r.Refined = true;
+    r.RefinementRmseBefore = logic->GetResult("refinementRmseBefore");
+    r.RefinementRmseAfter = logic->GetResult("refinementRmseAfter");
+    r.RefinementMinimumJacobian = logic->GetResult("refinementMinimumJacobian");
+    r.TctRefinement = logic->GetResult("tct.secondaryRefinement");
+    r.RefinementPoints = static_cast<int>(trace.size());
+  }
   nlohmann::json m = WorkflowMetrics(logic);
   r.TreInitial = m["tre"]["initialAlignment"].get<std::vector<double>>();
   r.TrePrimary = m["tre"]["primary"].get<std::vector<double>>();
@@ -222,6 +233,11 @@ ParticipantResult RunParticipant(vtkMRMLScene* scene, vtkMRMLModelNode* model, c
   r.MeanInitial = MeanOf(r.TreInitial);
   r.MeanPrimary = MeanOf(r.TrePrimary);
   r.MeanSecondary = MeanOf(r.TreSecondary);
+  if (r.Refined)
+  {
+    r.TreRefined = m["tre"]["refinedSecondary"].get<std::vector<double>>();
+    r.MeanRefined = MeanOf(r.TreRefined);
+  }
   double squares = 0.0;
   for (double p : r.PredictedSecondary)
   {
@@ -264,60 +280,37 @@ nlohmann::json WorkflowMetrics(Workflow* logic)
       m[name] = v;
     }
   }
-  vtkMRMLScriptedModuleNode* node = logic->GetParameterNode();
-  std::vector<std::string> labels;
-  reg::Points targets = ControlPoints(vtkMRMLMarkupsFiducialNode::SafeDownCast(node->GetNodeReference(Workflow::TargetsRole())), &labels);
-  vtkMRMLNode* truePrimary = node->GetNodeReference(Workflow::TruePrimaryRole());
-  vtkMRMLNode* trueSecondary = node->GetNodeReference(Workflow::TrueSecondaryRole());
-  Workflow::Step step = logic->GetCurrentStep();
-  if (!targets.empty())
+  // Targets, TRE, storage error and the Fitzpatrick prediction come from the
+  // Registration module's report logic (the numbers the TRE panel shows).
+  vtkNew<vtkSlicerRegistrationReportLogic> reportLogic;
+  const vtkSlicerRegistrationReportLogic::Report report = reportLogic->Compute(logic->GetParameterNode());
+  if (!report.TargetLabels.empty())
   {
-    m["targets"] = labels;
-    if (truePrimary && trueSecondary)
+    m["targets"] = report.TargetLabels;
+    if (report.GroundTruth != "none")
     {
-      nlohmann::json tre;
-      auto add = [&](const char* name, bool done, const Eigen::Matrix4d& estimate, vtkMRMLNode* truth) {
-        if (done)
-        {
-          tre[name] = met::TargetRegistrationErrors(estimate, Matrix(truth), targets);
-        }
-      };
-      add("initialAlignment", step > Workflow::LandmarkAcquisition, logic->GetInitialAlignment(), truePrimary);
-      add("primary", step > Workflow::SurfaceAcquisition, logic->GetPrimaryRegistration(), truePrimary);
-      add("secondary", step > Workflow::SecondaryRegistration, logic->GetSecondaryRegistration(), trueSecondary);
-      if (tre.contains("primary") && tre.contains("secondary"))
+      const std::map<std::string, std::string> names = { { "IA", "initialAlignment" }, { "ICP", "primary" },
+        { "SR", "secondary" }, { "SR+FFD", "refinedSecondary" } };
+      nlohmann::json tre = nlohmann::json::object();
+      for (const vtkSlicerRegistrationReportLogic::StepReport& s : report.Steps)
       {
-        m["storageError"] = met::FiducialStorageErrors(tre["primary"].get<std::vector<double>>(),
-          tre["secondary"].get<std::vector<double>>());
+        if (s.HasTre)
+        {
+          auto name = names.find(s.Definition.Key);
+          tre[name != names.end() ? name->second : s.Definition.Key] = s.Tre;
+        }
+      }
+      if (!report.TreIncrease.empty())
+      {
+        m["storageError"] = report.TreIncrease;
       }
       m["tre"] = tre;
     }
-    // Fitzpatrick: FLE in both the stored and the re-acquired fiducials.
-    reg::Points stored = ControlPoints(
-      vtkMRMLMarkupsFiducialNode::SafeDownCast(node->GetNodeReference(Workflow::StoredFiducialsRole())));
-    double sigma = 0.0;
-    const char* simulated = node->GetParameter("simulatedPointerFle");
-    if (stored.size() >= 3)
+    const int secondary = report.FindStep("SR");
+    if (secondary >= 0 && !report.Steps[secondary].PredictedTre.empty())
     {
-      double fle = 0.0;
-      if (simulated && std::istringstream(simulated) >> sigma)
-      {
-        fle = std::sqrt(6.0) * sigma;
-        m["predictionFle"] = "simulated pointer FLE, both fiducial sets";
-      }
-      else if (std::isfinite(logic->GetResult("secondaryFre")))
-      {
-        fle = reg::EstimateFleFromFre(stored.size(), logic->GetResult("secondaryFre"));
-        m["predictionFle"] = "estimated from the secondary FRE";
-      }
-      try
-      {
-        m["predictedSecondaryTre"] = reg::ExpectedTre(stored, targets, fle);
-      }
-      catch (const std::exception&)
-      {
-        // Collinear stored fiducials have no prediction; the workflow refused them anyway.
-      }
+      m["predictedSecondaryTre"] = report.Steps[secondary].PredictedTre;
+      m["predictionFle"] = report.Steps[secondary].FleSource;
     }
   }
   return m;
@@ -356,7 +349,7 @@ int SimulateStudy(const std::vector<std::string>& argv)
 {
   Arguments args(argv,
     { "participants", "seed", "out", "data", "model", "tumour", "phantom", "fle", "landmark-error", "bending", "slip",
-      "surface-points" },
+      "surface-points", "deformation" },
     { "json", "no-cloth", "save-scenes", "no-pictures" });
   if (!args.Positionals().empty())
   {
@@ -396,6 +389,15 @@ int SimulateStudy(const std::vector<std::string>& argv)
     throw UsageError("--surface-points must be in [200, 5000] (ICP needs 200), got " +
       std::to_string(options.SurfacePoints));
   }
+  // --deformation MM: the organ is pushed after the resection, traced again
+  // (400 points) and the secondary registration refined by the FFD.
+  const double pushMm = args.GetDouble("deformation", 0.0);
+  if (!std::isfinite(pushMm) || pushMm < 0.0 || pushMm > 30.0)
+  {
+    throw UsageError("--deformation must be in [0, 30] mm, got " + args.Get("deformation"));
+  }
+  options.Deformation.Amplitude = pushMm;
+  options.Deformation.TracePoints = pushMm > 0.0 ? 400 : 0;
   Output out(args.Flag("json"));
   const fs::path data = args.Get("data", LAPNAV_DEFAULT_DATA_DIR);
   const fs::path outDir = args.Get("out", "out/study");
@@ -463,10 +465,14 @@ int SimulateStudy(const std::vector<std::string>& argv)
   }
   progress.Update(1.0, "statistics");
 
-  std::vector<double> ia, icp, sr, predicted, freIa, rms, freSr, tctL, tctS, tctF, tctR, points;
+  std::vector<double> ia, icp, sr, predicted, freIa, rms, freSr, tctL, tctS, tctF, tctR, points, refined;
   int refused = 0;
   for (const ParticipantResult& r : results)
   {
+    if (r.Refined)
+    {
+      refined.push_back(r.MeanRefined);
+    }
     ia.push_back(r.MeanInitial);
     icp.push_back(r.MeanPrimary);
     sr.push_back(r.MeanSecondary);
@@ -507,6 +513,10 @@ int SimulateStudy(const std::vector<std::string>& argv)
   row("TRE initial alignment (IA)", ia, "mm");
   row("TRE primary registration (ICP)", icp, "mm");
   row("TRE secondary registration (SR)", sr, "mm");
+  if (!refined.empty())
+  {
+    row("TRE SR + FFD (" + Fixed(pushMm, 1) + " mm push)", refined, "mm");
+  }
   row("  predicted SR error (Fitzpatrick)", predicted, "mm");
   row("FRE IA", freIa, "mm");
   row("ICP RMS", rms, "mm");
@@ -721,6 +731,14 @@ int Run(const std::vector<std::string>& argv)
   }
   metrics = WorkflowMetrics(logic);
   metrics["recomputedUpTo"] = step >= Workflow::LandmarkAcquisition ? Workflow::GetStepName(step) : "nothing";
+  if (logic->GetNode(Workflow::SecondaryRefinementRole()))
+  {
+    // The FFD refinement of the secondary registration (refitted by --step secondaryRegistration).
+    metrics["refinement"] = { { "rmseBefore", logic->GetResult("refinementRmseBefore") },
+      { "rmseAfter", logic->GetResult("refinementRmseAfter") },
+      { "minimumJacobianDeterminant", logic->GetResult("refinementMinimumJacobian") },
+      { "surfacePoints", logic->GetResult("refinementSurfacePoints") } };
+  }
   out.Line("Workflow in " + sceneFile + ": at '" + metrics["step"].get<std::string>() + "', recomputed up to '" +
     metrics["recomputedUpTo"].get<std::string>() + "'");
   for (const char* name : { "initialAlignmentFre", "primaryRms", "secondaryFre" })
@@ -729,6 +747,12 @@ int Run(const std::vector<std::string>& argv)
     {
       out.Line(Pad(std::string("  ") + name, 30) + Fixed(metrics[name].get<double>(), 3) + " mm");
     }
+  }
+  if (metrics.contains("refinement"))
+  {
+    out.Line(Pad("  FFD refinement RMSE", 30) + Fixed(metrics["refinement"]["rmseBefore"].get<double>(), 3) + " -> " +
+      Fixed(metrics["refinement"]["rmseAfter"].get<double>(), 3) + " mm, min det J " +
+      Fixed(metrics["refinement"]["minimumJacobianDeterminant"].get<double>(), 3));
   }
   if (metrics.contains("tre"))
   {
@@ -795,7 +819,7 @@ static std::vector<Command> WorkflowCommands()
       "Usage: lapnav simulate-study [--participants N] [--seed N] [--out DIR] [--data DIR]\n"
       "                             [--model FILE [--tumour FILE] | --phantom ellipsoid]\n"
       "                             [--fle MM] [--landmark-error MM] [--bending MM] [--slip P] [--no-cloth]\n"
-      "                             [--surface-points N] [--save-scenes] [--no-pictures] [--json]\n\n"
+      "                             [--surface-points N] [--deformation MM] [--save-scenes] [--no-pictures] [--json]\n\n"
       "Runs Joeres, Mielke and Hansen's protocol for N simulated participants (default 18) through the\n"
       "registration workflow: a virtual phantom (the kidney model of ../shared/data in a random true pose),\n"
       "a tracked pointer with Gaussian FLE (--fle, mm per axis), landmark identification error, bending\n"
@@ -803,14 +827,17 @@ static std::vector<Command> WorkflowCommands()
       "Prints the study table (TRE of IA, ICP and SR, TCT per step, one-sided paired t-test SR vs IA,\n"
       "the TRE increase primary -> secondary with its 95 % CI) and writes DIR/study.csv, DIR/report.html\n"
       "and PNG plots (default out/study). --save-scenes saves each participant's scene as\n"
-      "DIR/participantK/scene.mrml (re-run them with lapnav run).",
+      "DIR/participantK/scene.mrml (re-run them with lapnav run). --deformation MM (0-30) pushes the\n"
+      "organ after the resection by MM at the incision, traces 400 points of it again and refines the\n"
+      "secondary registration by the FFD (an extra table row; SR TRE against the pushed targets).",
       SimulateStudy },
     { "run", "re-run a saved registration workflow headless and print or write its metrics",
       "Usage: lapnav run <scene.mrml|scene.mrb> [--step STEP] [--out metrics.json] [--baseline FILE] [--json]\n\n"
       "Loads the scene, resumes its registration workflow and recomputes every registration from the\n"
       "recorded acquisitions up to STEP (landmarkAcquisition: initial alignment, surfaceAcquisition: ICP,\n"
       "fiducialStorage: stored fiducials, secondaryRegistration: secondary; default: the last completed).\n"
-      "Prints FRE, ICP RMS and, when the scene has targets and ground truth (simulated sessions), the TRE.\n"
+      "Prints FRE, ICP RMS, the FFD refinement's RMSE when the secondary registration was refined\n"
+      "(secondaryRegistration refits it), and, with targets and ground truth (simulated sessions), the TRE.\n"
       "--out writes the metrics as JSON (a baseline); --baseline compares with one and exits 1 when a\n"
       "metric drifted past the baseline's relative tolerance.",
       Run },

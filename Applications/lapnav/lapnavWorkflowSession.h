@@ -17,6 +17,10 @@ class vtkMRMLModelNode;
 class vtkMRMLScene;
 class vtkPolyData;
 class vtkSlicerRegistrationWorkflowLogic;
+namespace lapnav::simulation
+{
+class SamplePlayer;
+}
 
 namespace lapnav
 {
@@ -47,14 +51,24 @@ struct ParticipantResult
   double FreInitial = 0, IcpRms = 0, FreSecondary = 0;
   double TctLandmarks = 0, TctSurface = 0, TctFiducials = 0, TctSecondary = 0;
   int SurfacePoints = 0, RefusedStrokes = 0, OffSurfaceSamples = 0;
+  /// With a post-resection push (options.Deformation.Amplitude > 0) the
+  /// secondary TRE is measured against the pushed targets; with a trace
+  /// (TracePoints > 0) the secondary registration is refined by the FFD.
+  bool Refined = false;
+  std::vector<double> TreRefined;
+  double MeanRefined = 0, RefinementRmseBefore = 0, RefinementRmseAfter = 0, RefinementMinimumJacobian = 0;
+  double TctRefinement = 0;
+  int RefinementPoints = 0;
 };
 
 /// Adds a workflow for `model` (in `scene`, at the top of the hierarchy), the
 /// targets and the ground-truth transforms, plays the simulated session and
-/// measures it. Throws Failure when the workflow refuses the session.
+/// measures it. Throws Failure when the workflow refuses the session. The
+/// samples reach the workflow through `player` (nullptr: the in-process
+/// simulated source; an OpenIGTLinkSamplePlayer: the OR's OpenIGTLink path).
 ParticipantResult RunParticipant(vtkMRMLScene* scene, vtkMRMLModelNode* model, const StudyCase& study,
   const lapnav::simulation::SessionOptions& options, int participant,
-  vtkSlicerRegistrationWorkflowLogic* logic);
+  vtkSlicerRegistrationWorkflowLogic* logic, lapnav::simulation::SamplePlayer* player = nullptr);
 
 /// Everything `lapnav run` reports about a workflow: step, TCTs, FRE/RMS,
 /// and with targets and ground truth the TRE per target and registration.

@@ -610,6 +610,10 @@ IcpResult RegisterIcp(const Points& moving, const Surface& fixedInput, const Icp
     transform = step * transform;
     current = false;
     ++result.iterations;
+    if (options.iterationCallback)
+    {
+      options.iterationCallback(result.iterations, c.rms);
+    }
     if (accelerate)
     {
       const double registrationMse = RegistrationMse(c, step);

@@ -9,6 +9,7 @@
 
 #include "RegistrationTypes.h"
 
+#include <functional>
 #include <limits>
 #include <optional>
 
@@ -60,6 +61,11 @@ struct IcpOptions
   bool visibilityRayCasting = false;
   /// Threads for the closest-point search (1 = the calling thread only).
   int threads = 1;
+  /// Called after each transform update with the number of updates so far
+  /// and the RMS of the correspondences it was computed from (mm), on the
+  /// calling thread: progress for a GUI, which can only bound the fraction
+  /// done by maximumIterations since convergence comes earlier.
+  std::function<void(int iterations, double rms)> iterationCallback;
 };
 
 struct IcpResult

@@ -1,10 +1,12 @@
 #include "StudySimulation.h"
 
 #include "ClosestPointLocators.h"
+#include "DeformationSimulation.h"
 #include "Random.h"
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -144,6 +146,13 @@ void CheckOptions(const SessionOptions& o)
   Require(o.FiducialCount >= 3 && o.FiducialCount <= 64,
     "FiducialCount must be in [3, 64], got " + std::to_string(o.FiducialCount));
   Require(std::isfinite(o.FiducialRingRadius) && o.FiducialRingRadius > 0.0, "FiducialRingRadius must be > 0 mm");
+  const ResectionDeformationModel& d = o.Deformation;
+  Require(std::isfinite(d.Sigma) && d.Sigma > 0.0 && d.Sigma <= 1000.0, "Deformation.Sigma must be in (0, 1000] mm");
+  Require(finiteNonNegative(d.Amplitude) && d.Amplitude < 1.6 * d.Sigma,
+    "Deformation.Amplitude must be in [0, 1.6 Sigma) mm (a larger push folds the organ), got " +
+      std::to_string(d.Amplitude));
+  Require(d.TracePoints >= 0 && d.TracePoints <= 100000,
+    "Deformation.TracePoints must be in [0, 100000], got " + std::to_string(d.TracePoints));
   Require(!o.IncisionCentre || o.IncisionCentre->allFinite(), "IncisionCentre must be finite");
 }
 } // namespace
@@ -204,6 +213,23 @@ Points CharacteristicLandmarks(const Surface& model, std::vector<std::string>* l
     }
   }
   return landmarks;
+}
+
+Eigen::Vector3d DeformedModelPoint(const Session& session, const Eigen::Vector3d& modelPoint)
+{
+  const double r2 = (modelPoint - session.DeformationCentre).squaredNorm();
+  return modelPoint +
+    session.DeformationDisplacement * std::exp(-r2 / (2.0 * session.DeformationSigma * session.DeformationSigma));
+}
+
+Points TrueSecondaryPositions(const Session& session, const Points& modelPoints)
+{
+  Points positions;
+  for (const Eigen::Vector3d& p : modelPoints)
+  {
+    positions.push_back(registration::TransformPoint(session.ModelToTrackerSecondary, DeformedModelPoint(session, p)));
+  }
+  return positions;
 }
 
 Session SimulateSession(const Surface& model, const Points& plannedLandmarks, const SessionOptions& options)
@@ -397,12 +423,65 @@ Session SimulateSession(const Surface& model, const Points& plannedLandmarks, co
   session.ModelToTrackerSecondary = motion * session.ModelToTracker;
   clock += timing.ResectionSeconds;
   session.SecondaryStart = clock;
+  // The optional push at the incision; it needs no random numbers, so the
+  // rigid sessions' draws stay as they were.
+  const ResectionDeformationModel& push = options.Deformation;
+  if (push.Amplitude > 0.0)
+  {
+    const int location = static_cast<int>(std::distance(model.points.begin(),
+      std::min_element(model.points.begin(), model.points.end(), [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+        return (a - centreOnSurface.point).squaredNorm() < (b - centreOnSurface.point).squaredNorm();
+      })));
+    const deformable::GaussianDeformation<3> tool =
+      deformable::ToolDeformation<3>(model.points, location, centreNormal.normalized(), push.Amplitude, true, push.Sigma);
+    session.DeformationCentre = tool.centre;
+    session.DeformationDisplacement = tool.displacement;
+    session.DeformationSigma = tool.sigma;
+  }
   for (const Eigen::Vector3d& m : session.Fiducials)
   {
     clock += Duration(random, timing.FiducialSeconds, timing.Variability);
+    const Eigen::Vector3d moved = push.Amplitude > 0.0 ? DeformedModelPoint(session, m) : m;
     session.FiducialReacquisitions.push_back(
-      { registration::TransformPoint(session.ModelToTrackerSecondary, m) + random.Normal3(noise.PointerFle), clock,
+      { registration::TransformPoint(session.ModelToTrackerSecondary, moved) + random.Normal3(noise.PointerFle), clock,
         false });
+  }
+  // 5. Optional post-resection trace of the deformed, reachable surface, from
+  // its own random stream (the rest of the session does not depend on it).
+  if (push.TracePoints > 0)
+  {
+    Random traceRandom(options.Seed ^ 0x5DEECE66DULL);
+    clock += Duration(traceRandom, timing.StrokeSeconds, timing.Variability);
+    session.RefinementStart = clock;
+    for (int k = 0; k < push.TracePoints; ++k)
+    {
+      double pick = traceRandom.Uniform(0.0, reachableArea);
+      int triangle = reachable.back();
+      for (int i : reachable)
+      {
+        pick -= g.TriangleAreas[i];
+        if (pick <= 0.0)
+        {
+          triangle = i;
+          break;
+        }
+      }
+      const auto& t = model.triangles[triangle];
+      double u = traceRandom.Uniform();
+      double v = traceRandom.Uniform();
+      if (u + v > 1.0)
+      {
+        u = 1.0 - u;
+        v = 1.0 - v;
+      }
+      const Eigen::Vector3d contact = model.points[t[0]] + u * (model.points[t[1]] - model.points[t[0]]) +
+        v * (model.points[t[2]] - model.points[t[0]]);
+      clock += options.PointSpacing / timing.TracingSpeed;
+      session.PostResectionTrace.push_back({ registration::TransformPoint(session.ModelToTrackerSecondary,
+                                               DeformedModelPoint(session, contact)) +
+          traceRandom.Normal3(noise.PointerFle),
+        clock, false });
+    }
   }
   return session;
 }

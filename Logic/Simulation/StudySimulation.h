@@ -70,8 +70,24 @@ struct TimingModel
   double ResectionSeconds = 1800.0;
 };
 
+/// Optional post-resection deformation of the organ (off by default): a
+/// smooth tool-like push at the incision (lapnav::deformable::ToolDeformation,
+/// a Gaussian displacement field tilted 45 degrees from the inward normal),
+/// in model coordinates, after the rigid organ motion. The re-acquired
+/// markers move with it, and so do the true target positions.
+struct ResectionDeformationModel
+{
+  double Amplitude = 0.0; ///< displacement at the incision, mm; 0: the organ only moves rigidly
+  double Sigma = 25.0;    ///< width of the push, mm (Amplitude / Sigma < 1.6: no fold)
+  /// Points of a post-resection surface trace on the deformed, reachable
+  /// part of the organ (area-uniform, with the pointer FLE; no bending or
+  /// slip-off); 0: none. The secondary registration's FFD refinement uses it.
+  int TracePoints = 0;
+};
+
 struct SessionOptions
 {
+  ResectionDeformationModel Deformation;
   NoiseModel Noise;
   TimingModel Timing;
   /// Strokes are traced until at least this many points 2 mm apart would be recorded.
@@ -120,7 +136,21 @@ struct Session
   double SecondaryStart = 0.0;
   int OffSurfaceSamples = 0;
   double TracedLength = 0.0; ///< mm, true contact path
+  /// The post-resection deformation (model coordinates; zero displacement: none).
+  Eigen::Vector3d DeformationCentre = Eigen::Vector3d::Zero();
+  Eigen::Vector3d DeformationDisplacement = Eigen::Vector3d::Zero();
+  double DeformationSigma = 1.0;
+  /// The post-resection surface trace (tracker coordinates) and when it began.
+  std::vector<PointerSample> PostResectionTrace;
+  double RefinementStart = 0.0;
 };
+
+/// Where a model point is after resection, still in model coordinates (the
+/// deformation applied; the point itself without one).
+Eigen::Vector3d DeformedModelPoint(const Session& session, const Eigen::Vector3d& modelPoint);
+/// The true tracker positions of model points after resection: ModelToTrackerSecondary
+/// applied to their deformed positions (the ground truth of the secondary TRE).
+Points TrueSecondaryPositions(const Session& session, const Points& modelPoints);
 
 /// Simulates one participant: random true pose, landmark acquisition of the
 /// planned landmarks (model coordinates), surface strokes, fiducial placement

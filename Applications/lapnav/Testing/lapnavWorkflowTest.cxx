@@ -1,13 +1,19 @@
 // `lapnav simulate-study` and `lapnav run` as a user runs them: the study's
 // statistics are consistent with the per-participant CSV, noiseless fiducials
 // give exactly no TRE increase, a saved participant re-runs to the same
-// metrics, a drifted baseline fails, and bad command lines exit 2.
+// metrics, a drifted baseline fails, and bad command lines exit 2; `lapnav
+// demo --openigtlink` gives the plain demo's TREs (loopback only).
 #include "MRMLTestUtilities.h"
 #include "lapnavTestRunner.h"
 
 #include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <fstream>
@@ -157,4 +163,88 @@ TEST(Run, ReRunsASavedWorkflowToTheSameMetricsAndFailsOnDrift)
   RunResult none = Lapnav("run " + Q(dir.File("empty.mrml")), dir);
   EXPECT_EQ(none.ExitCode, 1);
   EXPECT_NE(none.Err.find("holds no registration workflow"), std::string::npos) << none.Err;
+}
+
+namespace
+{
+// True when something accepts TCP connections on 127.0.0.1:port.
+bool Listening(int port)
+{
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  ::inet_pton(AF_INET, "127.0.0.1", &address.sin_addr);
+  const bool connected = ::connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0;
+  ::close(fd);
+  return connected;
+}
+} // namespace
+
+TEST(Demo, OpenIGTLinkSessionGivesThePlainDemosTres)
+{
+  // The same seed through the in-process source and through OpenIGTLink on
+  // loopback: TRANSFORM messages carry float32 (~2e-5 mm on these tips), so
+  // the TREs agree to 1e-4 mm, not to the last bit.
+  LAPNAV_REQUIRE_SHARED_DATA(ct, "totalseg_ct/example_ct.nii.gz");
+  mrmltest::TemporaryDirectory dir;
+  RunResult plain = Lapnav("demo --json --seed 3 --out " + Q(dir.File("plain")), dir);
+  ASSERT_EQ(plain.ExitCode, 0) << plain.Err << plain.Out;
+  RunResult wire = Lapnav("demo --json --seed 3 --openigtlink --out " + Q(dir.File("wire")), dir);
+  ASSERT_EQ(wire.ExitCode, 0) << wire.Err << wire.Out;
+  const nlohmann::json a = nlohmann::json::parse(plain.Out)["session"];
+  const nlohmann::json b = nlohmann::json::parse(wire.Out)["session"];
+  EXPECT_EQ(a["seed"], 3);
+  EXPECT_EQ(a["transport"]["kind"], "inProcess");
+  ASSERT_EQ(b["transport"]["kind"], "openigtlink");
+  EXPECT_EQ(b["transport"]["host"], "127.0.0.1");
+  EXPECT_EQ(b["transport"]["messagesReceived"], b["transport"]["messagesSent"]);
+  // Every pose and two pedal events per stroke: more messages than kept surface points.
+  EXPECT_GT(b["transport"]["messagesSent"].get<int>(), b["surfacePoints"].get<int>());
+  EXPECT_EQ(b["surfacePoints"], a["surfacePoints"]);
+  for (const char* registration : { "initialAlignment", "primary", "secondary" })
+  {
+    SCOPED_TRACE(registration);
+    const std::vector<double> ta = a["tre"][registration].get<std::vector<double>>();
+    const std::vector<double> tb = b["tre"][registration].get<std::vector<double>>();
+    ASSERT_EQ(ta.size(), tb.size());
+    ASSERT_FALSE(ta.empty());
+    for (size_t i = 0; i < ta.size(); ++i)
+    {
+      EXPECT_NEAR(tb[i], ta[i], 1e-4) << "target " << i;
+    }
+  }
+  // The demo's server has stopped: nothing listens on its port any more.
+  EXPECT_FALSE(Listening(b["transport"]["port"].get<int>()));
+  // The text output names the transport.
+  RunResult text = Lapnav("demo --seed 3 --openigtlink --out " + Q(dir.File("text")), dir);
+  ASSERT_EQ(text.ExitCode, 0) << text.Err;
+  EXPECT_NE(text.Out.find("tracker:        OpenIGTLink 127.0.0.1:"), std::string::npos) << text.Out;
+  EXPECT_NE(text.Out.find(" messages ("), std::string::npos) << text.Out;
+}
+
+TEST(Demo, RefusesABadSeed)
+{
+  mrmltest::TemporaryDirectory dir;
+  for (const char* seed : { "0", "-4" })
+  {
+    RunResult r = Lapnav(std::string("demo --seed ") + seed + " --out " + Q(dir.File("x")), dir);
+    EXPECT_EQ(r.ExitCode, 2) << r.Err;
+    EXPECT_NE(r.Err.find("--seed must be a positive integer"), std::string::npos) << r.Err;
+  }
+}
+
+TEST(SimulateStudy, DeformationAddsTheFfdRefinementRowAndRefusesAnAbsurdPush)
+{
+  mrmltest::TemporaryDirectory dir;
+  RunResult r = Lapnav("simulate-study --phantom ellipsoid --participants 2 --seed 2 --deformation 8 --no-pictures --out " +
+      Q(dir.File("study")), dir);
+  ASSERT_EQ(r.ExitCode, 0) << r.Err << r.Out;
+  EXPECT_NE(r.Out.find("TRE SR + FFD (8.0 mm push) (mm)"), std::string::npos) << r.Out;
+  for (const char* bad : { "40", "-1" })
+  {
+    RunResult b = Lapnav(std::string("simulate-study --phantom ellipsoid --deformation ") + bad, dir);
+    EXPECT_EQ(b.ExitCode, 2) << b.Err;
+    EXPECT_NE(b.Err.find("--deformation must be in [0, 30] mm"), std::string::npos) << b.Err;
+  }
 }

@@ -162,6 +162,33 @@ TEST(IterativeClosestPoint, AccelerationSavesIterationsNotAccuracy)
   }
 }
 
+TEST(IterativeClosestPoint, IterationCallbackSeesEveryUpdateAndChangesNothing)
+{
+  const Surface blob = BumpyBlob();
+  std::mt19937_64 random(7);
+  const Points points = regtest::SampleSurface(blob, 300, 0.2, random, [](const Eigen::Vector3d&) { return true; });
+  const Points moving = TransformPoints(regtest::RandomPose(random, 8.0, 4.0, Eigen::Vector3d(0, 0, 0)), points);
+  IcpOptions options = Options(IcpMethod::PointToSurface);
+  const IcpResult silent = RegisterIcp(moving, blob, options);
+  std::vector<int> seen;
+  std::vector<double> rms;
+  options.iterationCallback = [&](int iterations, double r) {
+    seen.push_back(iterations);
+    rms.push_back(r);
+  };
+  const IcpResult reported = RegisterIcp(moving, blob, options);
+  ASSERT_EQ(static_cast<int>(seen.size()), reported.iterations);
+  for (size_t i = 0; i < seen.size(); ++i)
+  {
+    EXPECT_EQ(seen[i], static_cast<int>(i) + 1);
+    EXPECT_TRUE(std::isfinite(rms[i]) && rms[i] >= 0.0);
+  }
+  // The first update starts from the perturbed pose, the last near the optimum.
+  EXPECT_GT(rms.front(), rms.back());
+  EXPECT_EQ(reported.iterations, silent.iterations);
+  EXPECT_EQ(reported.transform, silent.transform);
+}
+
 TEST(IterativeClosestPoint, SimilarityRecoversScale)
 {
   const Surface blob = BumpyBlob();

@@ -241,3 +241,83 @@ TEST(SimulatedToolSource, PlaysBackWhatWasQueued)
   EXPECT_FALSE(source.Advance());
   EXPECT_EQ(source.TransformNames(), std::vector<std::string>{ "StylusTipToTracker" });
 }
+
+TEST(StudySimulation, APostResectionPushMovesTheMarkersTheTraceAndTheTruth)
+{
+  const reg::Surface surface = Ellipsoid();
+  const reg::Points planned = sim::CharacteristicLandmarks(surface);
+  sim::SessionOptions rigid = Noiseless();
+  rigid.Seed = 6;
+  sim::SessionOptions pushed = rigid;
+  pushed.Deformation.Amplitude = 8.0;
+  pushed.Deformation.Sigma = 25.0;
+  pushed.Deformation.TracePoints = 300;
+  const sim::Session a = sim::SimulateSession(surface, planned, rigid);
+  const sim::Session b = sim::SimulateSession(surface, planned, pushed);
+  // Everything before the resection, and the rigid motion, are the same draws.
+  ASSERT_EQ(a.Strokes.size(), b.Strokes.size());
+  EXPECT_EQ(a.ModelToTrackerSecondary, b.ModelToTrackerSecondary);
+  EXPECT_EQ(a.FiducialRecordings.back().Tip, b.FiducialRecordings.back().Tip);
+  EXPECT_TRUE(a.PostResectionTrace.empty());
+  EXPECT_EQ(sim::DeformedModelPoint(a, surface.points[3]), surface.points[3]);
+  // The push: Amplitude at its centre, tilted 45 degrees from the inward normal.
+  EXPECT_NEAR(b.DeformationDisplacement.norm(), 8.0, 1e-12);
+  EXPECT_NEAR((sim::DeformedModelPoint(b, b.DeformationCentre) - b.DeformationCentre).norm(), 8.0, 1e-12);
+  // The markers (noiseless) sit where the truth puts the deformed marker tops.
+  const reg::Points truth = sim::TrueSecondaryPositions(b, b.Fiducials);
+  double moved = 0.0;
+  for (size_t i = 0; i < b.Fiducials.size(); ++i)
+  {
+    EXPECT_LT((b.FiducialReacquisitions[i].Tip - truth[i]).norm(), 1e-9);
+    moved = std::max(moved, (b.FiducialReacquisitions[i].Tip - a.FiducialReacquisitions[i].Tip).norm());
+  }
+  // A 20 mm ring in a 25 mm push: exp(-(16..24)^2 / 1250) of 8 mm, 5.2 to 6.6 mm.
+  EXPECT_GT(moved, 4.0);
+  EXPECT_LT(moved, 8.0);
+  // The noiseless trace lies on the deformed surface (vertices moved; the
+  // flat triangles between them bend by less than 0.2 mm here).
+  ASSERT_EQ(b.PostResectionTrace.size(), 300u);
+  reg::Points deformedVertices;
+  for (const Eigen::Vector3d& p : surface.points)
+  {
+    deformedVertices.push_back(sim::DeformedModelPoint(b, p));
+  }
+  const reg::TriangleLocator deformed(deformedVertices, surface.triangles);
+  for (const auto& s : b.PostResectionTrace)
+  {
+    EXPECT_LT(DistanceToSurface(deformed, b.ModelToTrackerSecondary, s.Tip), 0.2);
+    EXPECT_GT(s.Timestamp, b.FiducialReacquisitions.back().Timestamp);
+  }
+  EXPECT_GT(b.RefinementStart, b.FiducialReacquisitions.back().Timestamp);
+}
+
+TEST(StudySimulation, RefusesABadDeformation)
+{
+  const reg::Surface surface = Ellipsoid();
+  const reg::Points planned = sim::CharacteristicLandmarks(surface);
+  const struct
+  {
+    double Amplitude, Sigma;
+    int Trace;
+    const char* Phrase;
+  } cases[] = { { 50.0, 25.0, 0, "a larger push folds the organ" }, { -1.0, 25.0, 0, "Deformation.Amplitude" },
+    { 5.0, 0.0, 0, "Deformation.Sigma" }, { 5.0, std::nan(""), 0, "Deformation.Sigma" },
+    { 5.0, 25.0, -3, "Deformation.TracePoints" } };
+  for (const auto& c : cases)
+  {
+    SCOPED_TRACE(c.Phrase);
+    sim::SessionOptions o;
+    o.Deformation.Amplitude = c.Amplitude;
+    o.Deformation.Sigma = c.Sigma;
+    o.Deformation.TracePoints = c.Trace;
+    try
+    {
+      sim::SimulateSession(surface, planned, o);
+      ADD_FAILURE() << "accepted";
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_NE(std::string(e.what()).find(c.Phrase), std::string::npos) << e.what();
+    }
+  }
+}

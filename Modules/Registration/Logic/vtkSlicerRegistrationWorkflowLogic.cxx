@@ -1,11 +1,14 @@
 #include "vtkSlicerRegistrationWorkflowLogic.h"
 
+#include "vtkSlicerDeformableRegistrationLogic.h"
 #include "vtkSlicerRegistrationLogic.h"
 
 #include "ClosestPointLocators.h"
 #include "RegistrationVtk.h"
-#include "SimulatedToolSource.h"
+#include "SamplePlayer.h"
 
+#include "vtkMRMLBSplineTransformNode.h"
+#include "vtkMRMLDisplayNode.h"
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLMarkupsFiducialNode.h"
 #include "vtkMRMLModelNode.h"
@@ -13,6 +16,7 @@
 #include "vtkMRMLScene.h"
 #include "vtkMRMLScriptedModuleNode.h"
 
+#include <vtkGeneralTransform.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
@@ -38,6 +42,9 @@ using Logic = vtkSlicerRegistrationWorkflowLogic;
 
 const char* const StepNames[] = { "planning", "landmarkAcquisition", "surfaceAcquisition", "fiducialStorage",
   "secondaryRegistration", "complete" };
+// The same in words, for what people read (undo descriptions).
+const char* const StepTitles[] = { "planning", "landmark acquisition", "surface acquisition", "fiducial storage",
+  "secondary registration", "complete" };
 
 // Every node the workflow keeps, with the class it must have.
 struct RoleClass
@@ -151,10 +158,32 @@ bool Finite(const Eigen::Vector3d& p)
 {
   return p.allFinite();
 }
+
+// Removes a node the workflow created, with its display nodes.
+void RemoveCreatedNode(vtkMRMLScene* scene, vtkMRMLNode* node)
+{
+  std::vector<vtkMRMLNode*> displays;
+  if (auto* displayable = vtkMRMLDisplayableNode::SafeDownCast(node))
+  {
+    for (int i = 0; i < displayable->GetNumberOfDisplayNodes(); ++i)
+    {
+      if (vtkMRMLNode* d = displayable->GetNthDisplayNode(i))
+      {
+        displays.push_back(d);
+      }
+    }
+  }
+  scene->RemoveNode(node);
+  for (vtkMRMLNode* d : displays)
+  {
+    scene->RemoveNode(d);
+  }
+}
 } // namespace
 
 vtkSlicerRegistrationWorkflowLogic::vtkSlicerRegistrationWorkflowLogic()
   : RegistrationLogic(vtkSmartPointer<vtkSlicerRegistrationLogic>::New())
+  , DeformableLogic(vtkSmartPointer<vtkSlicerDeformableRegistrationLogic>::New())
 {
 }
 
@@ -178,7 +207,9 @@ void vtkSlicerRegistrationWorkflowLogic::SetMRMLScene(vtkMRMLScene* scene)
   this->Scene = scene;
   this->ParameterNode = nullptr;
   this->UndoStack.clear();
+  ++this->Revision;
   this->RegistrationLogic->SetMRMLScene(scene);
+  this->DeformableLogic->SetMRMLScene(scene);
   this->Modified();
 }
 
@@ -338,6 +369,7 @@ bool vtkSlicerRegistrationWorkflowLogic::SetParameterNode(vtkMRMLScriptedModuleN
   }
   this->ParameterNode = node;
   this->UndoStack.clear();
+  ++this->Revision;
   this->Modified();
   return true;
 }
@@ -495,6 +527,10 @@ vtkSlicerRegistrationWorkflowLogic::Snapshot vtkSlicerRegistrationWorkflowLogic:
   {
     nodes.push_back(this->GetNode(kept.Role));
   }
+  for (const char* optional : { SecondaryRefinementRole(), RefinementSurfacePointsRole() })
+  {
+    nodes.push_back(this->GetNode(optional));
+  }
   for (vtkMRMLNode* n : nodes)
   {
     if (n)
@@ -508,11 +544,24 @@ vtkSlicerRegistrationWorkflowLogic::Snapshot vtkSlicerRegistrationWorkflowLogic:
   vtkMRMLModelNode* model = this->GetModelNode();
   vtkMRMLTransformNode* parent = model ? model->GetParentTransformNode() : nullptr;
   snapshot.ModelParentID = parent ? parent->GetID() : "";
+  vtkMRMLLinearTransformNode* secondary = this->GetTransform(SecondaryRegistrationRole());
+  vtkMRMLTransformNode* secondaryParent = secondary ? secondary->GetParentTransformNode() : nullptr;
+  snapshot.SecondaryParentID = secondaryParent ? secondaryParent->GetID() : "";
   return snapshot;
 }
 
 void vtkSlicerRegistrationWorkflowLogic::RestoreSnapshot(const Snapshot& snapshot)
 {
+  // Nodes created after the snapshot (the refinement's) leave the scene.
+  std::vector<vtkMRMLNode*> created;
+  for (const char* optional : { SecondaryRefinementRole(), RefinementSurfacePointsRole() })
+  {
+    vtkMRMLNode* n = this->GetNode(optional);
+    if (n && n->GetID() && !snapshot.Nodes.count(n->GetID()))
+    {
+      created.push_back(n);
+    }
+  }
   for (const auto& entry : snapshot.Nodes)
   {
     if (vtkMRMLNode* n = this->Scene->GetNodeByID(entry.first))
@@ -523,6 +572,14 @@ void vtkSlicerRegistrationWorkflowLogic::RestoreSnapshot(const Snapshot& snapsho
   if (vtkMRMLModelNode* model = this->GetModelNode())
   {
     model->SetAndObserveTransformNodeID(snapshot.ModelParentID);
+  }
+  if (vtkMRMLLinearTransformNode* secondary = this->GetTransform(SecondaryRegistrationRole()))
+  {
+    secondary->SetAndObserveTransformNodeID(snapshot.SecondaryParentID);
+  }
+  for (vtkMRMLNode* n : created)
+  {
+    RemoveCreatedNode(this->Scene, n);
   }
 }
 
@@ -544,6 +601,7 @@ bool vtkSlicerRegistrationWorkflowLogic::Undo()
   Snapshot snapshot = std::move(this->UndoStack.back());
   this->UndoStack.pop_back();
   this->RestoreSnapshot(snapshot);
+  ++this->Revision;
   this->Modified();
   return true;
 }
@@ -564,6 +622,7 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::R
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::Accept(const std::string& message)
 {
   this->LastError.clear();
+  ++this->Revision;
   this->Modified();
   return Result{ true, message };
 }
@@ -610,7 +669,7 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::S
   {
     return this->Refuse("start step: the timestamp must be finite");
   }
-  this->PushUndo(this->TakeSnapshot(std::string("start ") + StepNames[this->GetCurrentStep()]));
+  this->PushUndo(this->TakeSnapshot(std::string("start timing ") + StepTitles[this->GetCurrentStep()]));
   this->SetNumber("stepStart", timestamp);
   return this->Accept(std::string(StepNames[this->GetCurrentStep()]) + " started at " + Number(timestamp, 6) + " s");
 }
@@ -1025,7 +1084,20 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::A
     ", ICP from " + std::to_string(s.MinimumSurfacePoints) + ")"));
 }
 
-std::string vtkSlicerRegistrationWorkflowLogic::ComputePrimary()
+std::vector<vtkMTimeType> vtkSlicerRegistrationWorkflowLogic::PrimaryInputTimes() const
+{
+  // Direct edits (a GUI moving a surface point, changing a parameter) bypass
+  // the revision counter; these modification times catch them. The model
+  // node itself is left out: showing or hiding it must not void a job.
+  vtkMRMLModelNode* model = this->GetModelNode();
+  vtkMRMLPointCloudNode* cloud = this->GetSurfacePoints();
+  return { this->ParameterNode ? this->ParameterNode->GetMTime() : 0, cloud ? cloud->GetMTime() : 0,
+    cloud && cloud->GetPolyData() ? cloud->GetPolyData()->GetMTime() : 0,
+    this->GetTransform(InitialAlignmentRole()) ? this->GetTransform(InitialAlignmentRole())->GetMTime() : 0,
+    model && model->GetPolyData() ? model->GetPolyData()->GetMTime() : 0 };
+}
+
+std::string vtkSlicerRegistrationWorkflowLogic::GatherPrimaryInputs(PrimaryJob& job) const
 {
   const Settings s = this->GetSettings();
   vtkMRMLPointCloudNode* cloud = this->GetSurfacePoints();
@@ -1035,68 +1107,184 @@ std::string vtkSlicerRegistrationWorkflowLogic::ComputePrimary()
     return "ICP needs at least " + std::to_string(s.MinimumSurfacePoints) + " surface points, got " +
       std::to_string(count) + ": trace more of the surface";
   }
-  reg::Points moving;
+  job.SurfacePoints.clear();
+  job.SurfacePoints.reserve(static_cast<size_t>(count));
   for (vtkIdType i = 0; i < cloud->GetNumberOfPoints(); ++i)
   {
     double p[3];
     cloud->GetPoint(i, p);
-    moving.push_back(Eigen::Vector3d(p[0], p[1], p[2]));
+    job.SurfacePoints.push_back(Eigen::Vector3d(p[0], p[1], p[2]));
   }
-  const reg::Surface& surface = *this->GetModelCache().Surface;
+  job.ModelSurface = this->GetModelCache().Surface;
   const Eigen::Matrix4d trackerToModel = this->GetInitialAlignment().inverse();
-  reg::IcpOptions options;
-  options.method = s.IcpMethod;
-  options.initialTransform = trackerToModel;
-  options.maximumIterations = s.MaximumIcpIterations;
+  job.Options = reg::IcpOptions();
+  job.Options.method = s.IcpMethod;
+  job.Options.initialTransform = trackerToModel;
+  job.Options.maximumIterations = s.MaximumIcpIterations;
   if (s.HiddenSurfaceRemoval)
   {
-    options.visibleFrom = reg::TransformPoint(trackerToModel, s.Viewpoint);
+    job.Options.visibleFrom = reg::TransformPoint(trackerToModel, s.Viewpoint);
   }
-  reg::IcpResult icp;
-  try
+  job.Computed = false;
+  job.Error.clear();
+  job.Icp = reg::IcpResult();
+  job.Owner = this;
+  job.ParameterNodeID = this->ParameterNode->GetID() ? this->ParameterNode->GetID() : "";
+  job.Revision = this->Revision;
+  job.InputTimes = this->PrimaryInputTimes();
+  return "";
+}
+
+void vtkSlicerRegistrationWorkflowLogic::ComputePrimaryJob(
+  PrimaryJob& job, const std::function<void(double fraction)>& progress)
+{
+  if (progress)
   {
-    icp = reg::RegisterIcp(moving, surface, options);
+    progress(0.0);
   }
-  catch (const std::exception& e)
+  job.Error.clear();
+  if (!job.ModelSurface)
   {
-    return std::string("ICP refused its input: ") + e.what();
+    job.Error = "the job has no model surface (it was not prepared by PreparePrimary)";
   }
-  if (icp.stopReason == reg::IcpStopReason::TooFewInliers || icp.stopReason == reg::IcpStopReason::Degenerate)
+  else
   {
-    return "ICP failed: " + icp.message;
+    try
+    {
+      reg::IcpOptions options = job.Options;
+      if (progress)
+      {
+        // The ICP usually converges well before its iteration limit: the
+        // fraction is a lower bound that reaches 1 when the job ends.
+        const int limit = std::max(1, options.maximumIterations);
+        options.iterationCallback = [&progress, limit](int iterations, double) {
+          progress(std::min(0.99, static_cast<double>(iterations) / limit));
+        };
+      }
+      job.Icp = reg::RegisterIcp(job.SurfacePoints, *job.ModelSurface, options);
+      if (job.Icp.stopReason == reg::IcpStopReason::TooFewInliers ||
+        job.Icp.stopReason == reg::IcpStopReason::Degenerate)
+      {
+        job.Error = "ICP failed: " + job.Icp.message;
+      }
+    }
+    catch (const std::exception& e)
+    {
+      job.Error = std::string("ICP refused its input: ") + e.what();
+    }
   }
+  job.Computed = true;
+  if (progress)
+  {
+    progress(1.0);
+  }
+}
+
+std::string vtkSlicerRegistrationWorkflowLogic::WritePrimary(const PrimaryJob& job)
+{
+  if (!job.Error.empty())
+  {
+    return job.Error;
+  }
+  const reg::IcpResult& icp = job.Icp;
   SetMatrix(this->GetTransform(PrimaryRegistrationRole()), icp.transform.inverse());
   this->SetNumber("primaryRms", icp.rms);
   this->SetNumber("primaryIterations", icp.iterations);
   this->SetNumber("primaryInlierFraction", icp.inlierFraction);
-  this->SetNumber("primarySurfacePoints", count);
+  this->SetNumber("primarySurfacePoints", static_cast<double>(job.SurfacePoints.size()));
   this->ParameterNode->SetParameter("primaryStopReason", reg::ToString(icp.stopReason));
   this->GetModelNode()->SetAndObserveTransformNodeID(this->GetTransform(PrimaryRegistrationRole())->GetID());
   return "";
 }
 
-vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterPrimary(double timestamp)
+std::string vtkSlicerRegistrationWorkflowLogic::ComputePrimary()
+{
+  PrimaryJob job;
+  std::string problem = this->GatherPrimaryInputs(job);
+  if (!problem.empty())
+  {
+    return problem;
+  }
+  ComputePrimaryJob(job, nullptr);
+  return this->WritePrimary(job);
+}
+
+std::shared_ptr<vtkSlicerRegistrationWorkflowLogic::PrimaryJob> vtkSlicerRegistrationWorkflowLogic::PreparePrimary(
+  double timestamp, Result& refusal)
+{
+  std::string problem = this->CheckStep(SurfaceAcquisition, "primary registration");
+  if (problem.empty() && !std::isfinite(timestamp))
+  {
+    problem = "primary registration: the timestamp must be finite";
+  }
+  auto job = std::make_shared<PrimaryJob>();
+  if (problem.empty())
+  {
+    problem = this->GatherPrimaryInputs(*job);
+    if (!problem.empty())
+    {
+      problem = "primary registration: " + problem;
+    }
+  }
+  if (!problem.empty())
+  {
+    refusal = this->Refuse(problem);
+    return nullptr;
+  }
+  job->Timestamp = timestamp;
+  refusal = Result{ true, "primary registration prepared: ICP of " + std::to_string(job->SurfacePoints.size()) +
+      " surface points" };
+  return job;
+}
+
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::ApplyPrimary(const PrimaryJob& job)
 {
   std::string problem = this->CheckStep(SurfaceAcquisition, "primary registration");
   if (!problem.empty())
   {
     return this->Refuse(problem);
   }
-  if (!std::isfinite(timestamp))
+  if (job.Owner != this || job.ParameterNodeID != (this->ParameterNode->GetID() ? this->ParameterNode->GetID() : ""))
   {
-    return this->Refuse("primary registration: the timestamp must be finite");
+    return this->Refuse("primary registration: the job was prepared for another workflow; prepare it again");
+  }
+  if (job.Revision != this->Revision || job.InputTimes != this->PrimaryInputTimes())
+  {
+    return this->Refuse("primary registration: the workflow changed since the ICP was prepared (an undo, a new "
+                        "surface stroke, new settings or an edited input); nothing was applied, prepare it again");
+  }
+  if (!job.Computed)
+  {
+    return this->Refuse("primary registration: the ICP job has not been computed (call ComputePrimaryJob)");
+  }
+  if (!job.Error.empty())
+  {
+    // Refused before any node is touched, so the job's inputs stay current.
+    return this->Refuse("primary registration: " + job.Error);
   }
   Snapshot before = this->TakeSnapshot("register the primary registration (ICP)");
-  problem = this->ComputePrimary();
+  problem = this->WritePrimary(job);
   if (!problem.empty())
   {
     this->RestoreSnapshot(before);
     return this->Refuse("primary registration: " + problem);
   }
   this->PushUndo(std::move(before));
-  this->CompleteStep(SurfaceAcquisition, timestamp);
+  this->CompleteStep(SurfaceAcquisition, job.Timestamp);
   return this->Accept("primary registration: ICP RMS " + Mm(this->GetResult("primaryRms")) + " after " +
     Number(this->GetResult("primaryIterations"), 6) + " iterations");
+}
+
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterPrimary(double timestamp)
+{
+  Result refusal;
+  std::shared_ptr<PrimaryJob> job = this->PreparePrimary(timestamp, refusal);
+  if (!job)
+  {
+    return refusal;
+  }
+  ComputePrimaryJob(*job, nullptr);
+  return this->ApplyPrimary(*job);
 }
 
 // --- 4. fiducial placement and storage ---
@@ -1308,6 +1496,151 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::R
     Number(this->GetResult("secondaryFiducialsUsed"), 3) + " fiducials");
 }
 
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RefineSecondary(
+  const reg::Points& trackerSurfacePoints, double timestamp)
+{
+  std::string problem = this->CheckStep(Complete, "secondary refinement");
+  if (!problem.empty())
+  {
+    return this->Refuse(problem + " (the refinement follows the secondary registration)");
+  }
+  if (this->GetNode(SecondaryRefinementRole()))
+  {
+    return this->Refuse("secondary refinement: the secondary registration is refined already; undo the refinement "
+                        "to refine it again");
+  }
+  const int count = static_cast<int>(trackerSurfacePoints.size());
+  if (count < MinimumRefinementPoints())
+  {
+    return this->Refuse("secondary refinement (FFD) needs at least " + std::to_string(MinimumRefinementPoints()) +
+      " surface points, got " + std::to_string(count) + ": trace more of the organ after the resection");
+  }
+  for (int i = 0; i < count; ++i)
+  {
+    if (!Finite(trackerSurfacePoints[i]))
+    {
+      return this->Refuse("secondary refinement: surface point " + std::to_string(i) +
+        " is NaN or infinite (tool not seen?); nothing was changed");
+    }
+  }
+  if (!std::isfinite(timestamp))
+  {
+    return this->Refuse("secondary refinement: the timestamp must be finite");
+  }
+  const Settings s = this->GetSettings();
+  std::vector<double> distances =
+    this->DistancesFromModel(reg::TransformPoints(this->GetSecondaryRegistration().inverse(), trackerSurfacePoints));
+  int far = 0;
+  double farthest = 0.0;
+  for (double d : distances)
+  {
+    far += d > s.MaximumDistanceFromSurface ? 1 : 0;
+    farthest = std::max(farthest, d);
+  }
+  if (far > 0)
+  {
+    return this->Refuse("secondary refinement: " + std::to_string(far) + " of the " + std::to_string(count) +
+      " surface points are more than " + Mm(s.MaximumDistanceFromSurface) +
+      " from the model under the secondary registration (farthest " + Mm(farthest) +
+      "): the tip left the surface or the secondary registration is wrong; nothing was changed");
+  }
+
+  Snapshot before = this->TakeSnapshot("refine the secondary registration (FFD)");
+  auto* cloud = vtkMRMLPointCloudNode::SafeDownCast(
+    this->Scene->AddNewNodeByClass("vtkMRMLPointCloudNode", "RefinementSurfacePoints"));
+  for (const Eigen::Vector3d& p : trackerSurfacePoints)
+  {
+    cloud->AddPoint(p.x(), p.y(), p.z(), timestamp);
+  }
+  cloud->CreateDefaultDisplayNodes();
+  auto* refinement = vtkMRMLBSplineTransformNode::SafeDownCast(
+    this->Scene->AddNewNodeByClass("vtkMRMLBSplineTransformNode", "SecondaryRefinement"));
+  problem = this->ComputeRefinement(refinement, cloud);
+  if (!problem.empty())
+  {
+    RemoveCreatedNode(this->Scene, refinement);
+    RemoveCreatedNode(this->Scene, cloud);
+    this->RestoreSnapshot(before);
+    return this->Refuse("secondary refinement: " + problem);
+  }
+  this->ParameterNode->SetNodeReferenceID(SecondaryRefinementRole(), refinement->GetID());
+  this->ParameterNode->SetNodeReferenceID(RefinementSurfacePointsRole(), cloud->GetID());
+  this->GetTransform(SecondaryRegistrationRole())->SetAndObserveTransformNodeID(refinement->GetID());
+  const double start = this->GetNumber("stepStart", std::numeric_limits<double>::quiet_NaN());
+  this->SetNumber("tct.secondaryRefinement", std::isfinite(start) ? timestamp - start : 0.0);
+  this->PushUndo(std::move(before));
+  return this->Accept("secondary refinement (FFD): surface RMSE " + Mm(this->GetResult("refinementRmseBefore")) +
+    " -> " + Mm(this->GetResult("refinementRmseAfter")) + " on " + std::to_string(count) + " points, min det J " +
+    Number(this->GetResult("refinementMinimumJacobian"), 3));
+}
+
+std::string vtkSlicerRegistrationWorkflowLogic::ComputeRefinement(
+  vtkMRMLBSplineTransformNode* refinement, vtkMRMLPointCloudNode* cloud)
+{
+  // The secondary registration must not be under the result while it is fitted.
+  vtkMRMLLinearTransformNode* secondary = this->GetTransform(SecondaryRegistrationRole());
+  secondary->SetAndObserveTransformNodeID("");
+  lapnav::deformable::FfdOptions options;
+  // A trace covers part of the organ: every traced point must find the
+  // model, not every model vertex the trace.
+  options.correspondence = lapnav::deformable::Correspondence::FixedToMoving;
+  vtkSlicerDeformableRegistrationLogic::FfdResult ffd =
+    this->DeformableLogic->RegisterFfd(this->GetModelNode(), cloud, refinement, options);
+  if (!ffd.Success)
+  {
+    return ffd.ErrorMessage;
+  }
+  // The trace's RMSE to the model surface before and after (trace -> model:
+  // the FFD's own RMSE runs model -> trace, which a partial trace inflates).
+  reg::Points trace;
+  for (vtkIdType i = 0; i < cloud->GetNumberOfPoints(); ++i)
+  {
+    double p[3];
+    cloud->GetPoint(i, p);
+    trace.push_back(Eigen::Vector3d(p[0], p[1], p[2]));
+  }
+  const reg::Surface& surface = *this->GetModelCache().Surface;
+  const reg::Points rigid = reg::TransformPoints(this->GetSecondaryRegistration(), surface.points);
+  const reg::Points deformed = lapnav::deformable::TransformPoints(ffd.Ffd.grid, rigid);
+  const reg::TriangleLocator rigidLocator(rigid, surface.triangles);
+  const reg::TriangleLocator deformedLocator(deformed, surface.triangles);
+  double before2 = 0.0;
+  double after2 = 0.0;
+  for (const Eigen::Vector3d& p : trace)
+  {
+    before2 += rigidLocator.Closest(p).squaredDistance;
+    after2 += deformedLocator.Closest(p).squaredDistance;
+  }
+  const double n = static_cast<double>(std::max<size_t>(1, trace.size()));
+  this->SetNumber("refinementRmseBefore", std::sqrt(before2 / n));
+  this->SetNumber("refinementRmseAfter", std::sqrt(after2 / n));
+  this->SetNumber("refinementMinimumJacobian", ffd.Ffd.minimumJacobianDeterminant);
+  this->SetNumber("refinementIterations", ffd.Ffd.iterations);
+  this->SetNumber("refinementSurfacePoints", static_cast<double>(trace.size()));
+  secondary->SetAndObserveTransformNodeID(refinement->GetID());
+  return "";
+}
+
+reg::Points vtkSlicerRegistrationWorkflowLogic::GetModelPointsInTracker(const reg::Points& modelPoints) const
+{
+  vtkMRMLModelNode* model = this->GetModelNode();
+  if (!model || !model->GetParentTransformNode())
+  {
+    return modelPoints;
+  }
+  vtkNew<vtkGeneralTransform> toWorld;
+  model->GetParentTransformToWorld(toWorld);
+  reg::Points placed;
+  for (const Eigen::Vector3d& p : modelPoints)
+  {
+    double in[3] = { p.x(), p.y(), p.z() };
+    double out[3];
+    toWorld->TransformPoint(in, out);
+    placed.push_back(Eigen::Vector3d(out[0], out[1], out[2]));
+  }
+  return placed;
+}
+
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::Recompute(Step lastStep)
 {
   if (!this->ParameterNode || !this->GetModelNode())
@@ -1324,6 +1657,14 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::R
       "' has not been completed (the workflow is at '" + GetStepName(this->GetCurrentStep()) + "')");
   }
   Snapshot before = this->TakeSnapshot(std::string("recompute up to ") + GetStepName(lastStep));
+  auto* refinement = vtkMRMLBSplineTransformNode::SafeDownCast(this->GetNode(SecondaryRefinementRole()));
+  auto* refinementPoints = vtkMRMLPointCloudNode::SafeDownCast(this->GetNode(RefinementSurfacePointsRole()));
+  const bool refit = lastStep >= SecondaryRegistration && refinement && refinementPoints;
+  if (refit)
+  {
+    // The paired-point registration writes a top-level transform; the refit puts it back under the FFD.
+    this->GetTransform(SecondaryRegistrationRole())->SetAndObserveTransformNodeID("");
+  }
   const std::pair<Step, std::string (Logic::*)()> computations[] = { { LandmarkAcquisition, &Logic::ComputeInitialAlignment },
     { SurfaceAcquisition, &Logic::ComputePrimary }, { FiducialStorage, &Logic::ComputeStorage },
     { SecondaryRegistration, &Logic::ComputeSecondary } };
@@ -1338,6 +1679,16 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::R
     {
       this->RestoreSnapshot(before);
       return this->Refuse(std::string("recompute (") + GetStepName(c.first) + "): " + problem);
+    }
+  }
+  // A refined secondary registration is refined again from its stored trace.
+  if (refit)
+  {
+    std::string problem = this->ComputeRefinement(refinement, refinementPoints);
+    if (!problem.empty())
+    {
+      this->RestoreSnapshot(before);
+      return this->Refuse("recompute (secondary refinement): " + problem);
     }
   }
   // The model sits under the newest registration of the workflow, not of the rerun.
@@ -1368,25 +1719,36 @@ Eigen::Matrix4d vtkSlicerRegistrationWorkflowLogic::GetSecondaryRegistration() c
 vtkSlicerRegistrationWorkflowLogic::SessionReport vtkSlicerRegistrationWorkflowLogic::PlaySimulatedSession(
   const lapnav::simulation::Session& session, Step lastStep)
 {
+  lapnav::simulation::SimulatedSamplePlayer player;
+  return this->PlaySession(session, player, lastStep);
+}
+
+vtkSlicerRegistrationWorkflowLogic::SessionReport vtkSlicerRegistrationWorkflowLogic::PlaySession(
+  const lapnav::simulation::Session& session, lapnav::simulation::SamplePlayer& player, Step lastStep)
+{
+  try
+  {
+    return this->PlaySessionSteps(session, player, lastStep);
+  }
+  catch (const std::runtime_error& e)
+  {
+    // The steps accepted so far stay (and can be undone), as in an OR where
+    // the tracker drops out mid-session.
+    SessionReport report;
+    report.Message = std::string("the tracker connection failed: ") + e.what();
+    report.Refusals.push_back(report.Message);
+    return report;
+  }
+}
+
+vtkSlicerRegistrationWorkflowLogic::SessionReport vtkSlicerRegistrationWorkflowLogic::PlaySessionSteps(
+  const lapnav::simulation::Session& session, lapnav::simulation::SamplePlayer& player, Step lastStep)
+{
   SessionReport report;
-  lapnav::simulation::SimulatedToolSource source;
-  const std::string tool = "StylusTipToTracker";
-  // Queues the samples and reads them back as a tracker client would.
+  using Acquisition = lapnav::simulation::SamplePlayer::Acquisition;
   auto play = [&](const std::vector<lapnav::simulation::PointerSample>& samples, reg::Points& tips,
-                std::vector<double>& times) {
-    source.Reset();
-    source.Queue(samples);
-    tips.clear();
-    times.clear();
-    while (source.Advance())
-    {
-      std::optional<lapnav::tracking::ToolPose> pose = source.LatestPose(tool);
-      if (pose && pose->Valid)
-      {
-        tips.push_back(pose->Matrix.topRightCorner<3, 1>());
-        times.push_back(pose->Timestamp);
-      }
-    }
+                std::vector<double>& times, Acquisition kind = Acquisition::Points) {
+    player.Play(samples, kind, tips, times);
   };
   auto stop = [&](const Result& r) {
     report.Message = r.Message;
@@ -1420,7 +1782,7 @@ vtkSlicerRegistrationWorkflowLogic::SessionReport vtkSlicerRegistrationWorkflowL
     double last = session.SurfaceStart;
     for (const auto& stroke : session.Strokes)
     {
-      play(stroke, tips, times);
+      play(stroke, tips, times, Acquisition::Stroke);
       if (tips.empty())
       {
         continue;
@@ -1437,7 +1799,7 @@ vtkSlicerRegistrationWorkflowLogic::SessionReport vtkSlicerRegistrationWorkflowL
     const int needed = this->GetSettings().MinimumSurfacePoints;
     for (size_t k = 0; k < session.SpareStrokes.size() && this->GetNumberOfSurfacePoints() < needed; ++k)
     {
-      play(session.SpareStrokes[k], tips, times);
+      play(session.SpareStrokes[k], tips, times, Acquisition::Stroke);
       if (tips.empty())
       {
         continue;

@@ -28,11 +28,13 @@
 #include <vtkObject.h>
 #include <vtkSmartPointer.h>
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+class vtkMRMLBSplineTransformNode;
 class vtkMRMLLinearTransformNode;
 class vtkMRMLMarkupsFiducialNode;
 class vtkMRMLModelNode;
@@ -41,10 +43,12 @@ class vtkMRMLPointCloudNode;
 class vtkMRMLScene;
 class vtkMRMLScriptedModuleNode;
 class vtkPolyData;
+class vtkSlicerDeformableRegistrationLogic;
 class vtkSlicerRegistrationLogic;
 namespace lapnav::simulation
 {
 struct Session;
+class SamplePlayer;
 }
 namespace lapnav::registration
 {
@@ -91,6 +95,11 @@ public:
   static const char* StoredFiducialsRole() { return "storedFiducials"; }
   static const char* ReacquiredFiducialsRole() { return "reacquiredFiducials"; }
   static const char* SecondaryRegistrationRole() { return "secondaryRegistration"; }
+  /// Optional, created by RefineSecondary: the B-spline (world <- world) FFD
+  /// refinement, parent of the secondary registration, and the post-resection
+  /// surface points it was fitted to (tracker coordinates).
+  static const char* SecondaryRefinementRole() { return "secondaryRefinement"; }
+  static const char* RefinementSurfacePointsRole() { return "refinementSurfacePoints"; }
   /// Optional: targets in model coordinates (the Fitzpatrick prediction and, with
   /// the ground truth of a simulated session, the TRE).
   static const char* TargetsRole() { return "targets"; }
@@ -173,8 +182,27 @@ public:
   /// point is too far from the model under the initial alignment.
   Result AddSurfaceStroke(const lapnav::registration::Points& tips, const std::vector<double>& timestamps);
   int GetNumberOfSurfacePoints() const;
-  /// ICP of the surface points onto the model from the initial alignment.
+  /// ICP of the surface points onto the model from the initial alignment:
+  /// PreparePrimary, ComputePrimaryJob and ApplyPrimary in one call.
   Result RegisterPrimary(double timestamp);
+
+  /// RegisterPrimary split so that a GUI can run the ICP (seconds on a large
+  /// trace) on a worker thread while the scene stays responsive:
+  /// PreparePrimary (GUI thread) checks the step and copies every input (the
+  /// surface points, the model surface, the ICP options) into the job, or
+  /// returns nullptr with `refusal` saying why (the state is unchanged either way);
+  /// ComputePrimaryJob touches no node and no logic, so it may run on any
+  /// thread, while the GUI thread keeps reading (and even changing) the scene;
+  /// ApplyPrimary (GUI thread) writes the result exactly as RegisterPrimary
+  /// does, undoable, and refuses, changing nothing, when the workflow changed
+  /// since Prepare (an undo, a new stroke, new settings, an edited point
+  /// cloud, another workflow) or the job failed or was not computed.
+  struct PrimaryJob;
+  std::shared_ptr<PrimaryJob> PreparePrimary(double timestamp, Result& refusal);
+  /// `progress` (may be empty) gets 0 before the ICP and 1 after it: the ICP
+  /// has no progress of its own. Never throws: failures go to job.Error.
+  static void ComputePrimaryJob(PrimaryJob& job, const std::function<void(double fraction)>& progress);
+  Result ApplyPrimary(const PrimaryJob& job);
   // --- 4. fiducial placement and storage ---
   Result AcquireFiducial(const Eigen::Vector3d& trackerPoint, double timestamp);
   /// Stores the recorded fiducials in model coordinates (inverse primary registration).
@@ -187,6 +215,28 @@ public:
   Result SkipFiducial(double timestamp);
   /// Paired-point registration of the stored onto the re-acquired fiducials.
   Result RegisterSecondary(double timestamp);
+
+  // --- optional: FFD refinement of the secondary registration ---
+  /// After the secondary registration, when a surface has been traced again
+  /// after the resection: a B-spline free-form deformation (Rueckert et al.
+  /// 1999; Logic/Deformable with its defaults, except that each traced point
+  /// is matched to the model, as a partial view needs) of the model under the
+  /// secondary registration onto `trackerSurfacePoints`. The result goes into
+  /// a new B-spline transform node (role secondaryRefinement) above the
+  /// secondary registration, so the model, the stored fiducials and the
+  /// targets under it follow; records "refinementRmseBefore",
+  /// "refinementRmseAfter" (closest-point RMSE trace -> model, mm),
+  /// "refinementMinimumJacobian" (min det J over the model's box),
+  /// "refinementSurfacePoints" and the TCT "tct.secondaryRefinement"
+  /// (timestamp - the step's start: call StartStep when the trace begins).
+  /// Undoable; refused, changing nothing, with fewer than
+  /// MinimumRefinementPoints() points, NaN, points farther than
+  /// MaximumDistanceFromSurface from the model, or when already refined.
+  Result RefineSecondary(const lapnav::registration::Points& trackerSurfacePoints, double timestamp);
+  static int MinimumRefinementPoints() { return 100; }
+  /// Model points where the workflow places them now (tracker coordinates):
+  /// through the newest registration and, when refined, the FFD.
+  lapnav::registration::Points GetModelPointsInTracker(const lapnav::registration::Points& modelPoints) const;
 
   /// Re-computes every registration from the recorded inputs up to and
   /// including `lastStep` (LandmarkAcquisition: initial alignment, SurfaceAcquisition:
@@ -216,6 +266,12 @@ public:
     std::vector<std::string> Refusals;
   };
   SessionReport PlaySimulatedSession(const lapnav::simulation::Session& session, Step lastStep = SecondaryRegistration);
+  /// The same session through `player`: the in-process simulated source
+  /// (what PlaySimulatedSession uses) or OpenIGTLink on loopback, the path of
+  /// a real OR. A transport failure (timeout, lost message) stops the session
+  /// with the player's message.
+  SessionReport PlaySession(const lapnav::simulation::Session& session, lapnav::simulation::SamplePlayer& player,
+    Step lastStep = SecondaryRegistration);
 
   /// Restores the state before the last accepted action.
   bool Undo();
@@ -234,6 +290,7 @@ protected:
     std::string Description;
     std::map<std::string, vtkSmartPointer<vtkMRMLNode>> Nodes; ///< copies by node ID
     std::string ModelParentID;
+    std::string SecondaryParentID; ///< the refinement moves the secondary registration under it
   };
   Snapshot TakeSnapshot(const std::string& description) const;
   void RestoreSnapshot(const Snapshot& snapshot);
@@ -274,6 +331,9 @@ protected:
   static const OrderedAcquisition& FiducialReacquisitionOrder();
   int GetNextIndex(const OrderedAcquisition& order) const;
   std::string GetNextLabel(const OrderedAcquisition& order) const;
+  /// PlaySession's steps; the player's transport errors propagate.
+  SessionReport PlaySessionSteps(const lapnav::simulation::Session& session, lapnav::simulation::SamplePlayer& player,
+    Step lastStep);
   Result RecordNextPoint(const OrderedAcquisition& order, const Eigen::Vector3d& trackerPoint, double timestamp);
   std::string CheckNotDuplicate(vtkMRMLMarkupsFiducialNode* list, const Eigen::Vector3d& point,
     const std::string& label) const;
@@ -283,8 +343,17 @@ protected:
   // results and return "" or why they failed (nothing written then).
   std::string ComputeInitialAlignment();
   std::string ComputePrimary();
+  /// The primary registration's inputs into `job` ("" or why they do not suffice).
+  std::string GatherPrimaryInputs(PrimaryJob& job) const;
+  /// Writes a computed job's result into the nodes ("" or why it failed).
+  std::string WritePrimary(const PrimaryJob& job);
+  /// What a PrimaryJob remembers of the state it was prepared from.
+  std::vector<vtkMTimeType> PrimaryInputTimes() const;
   std::string ComputeStorage();
   std::string ComputeSecondary();
+  /// Fits `refinement` to `cloud` and records its results; leaves the
+  /// secondary registration under `refinement`.
+  std::string ComputeRefinement(vtkMRMLBSplineTransformNode* refinement, vtkMRMLPointCloudNode* cloud);
 
   /// The model's surface and its closest-point locator, rebuilt only when the
   /// model's poly data changes (every acquisition checks distances to it).
@@ -301,9 +370,35 @@ protected:
   vtkSmartPointer<vtkMRMLScene> Scene;
   vtkSmartPointer<vtkMRMLScriptedModuleNode> ParameterNode;
   vtkSmartPointer<vtkSlicerRegistrationLogic> RegistrationLogic;
+  vtkSmartPointer<vtkSlicerDeformableRegistrationLogic> DeformableLogic;
   std::vector<Snapshot> UndoStack;
   std::string LastError;
+  /// Counts every change of the workflow state (accepted actions, undo, a new
+  /// parameter node): a prepared job applies only to the revision it saw.
+  unsigned long Revision = 0;
   static constexpr size_t MaximumUndoSteps = 200;
+};
+
+/// The inputs and the result of one primary registration (see PreparePrimary).
+struct vtkSlicerRegistrationWorkflowLogic::PrimaryJob
+{
+  // Inputs, copied by PreparePrimary.
+  lapnav::registration::Points SurfacePoints; ///< tracker coordinates
+  /// Model coordinates; shared read-only with the logic's cache.
+  std::shared_ptr<const lapnav::registration::Surface> ModelSurface;
+  lapnav::registration::IcpOptions Options; ///< initialTransform: TrackerToModel of the initial alignment
+  double Timestamp = 0.0;                    ///< when the step completes (s)
+
+  // Output, written by ComputePrimaryJob.
+  bool Computed = false;
+  std::string Error; ///< "" on success
+  lapnav::registration::IcpResult Icp;
+
+  // The workflow state the job was prepared from (checked by ApplyPrimary).
+  const vtkSlicerRegistrationWorkflowLogic* Owner = nullptr;
+  std::string ParameterNodeID;
+  unsigned long Revision = 0;
+  std::vector<vtkMTimeType> InputTimes;
 };
 
 #endif

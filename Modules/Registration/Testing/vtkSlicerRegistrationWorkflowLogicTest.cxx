@@ -7,6 +7,7 @@
 
 #include "FiducialErrors.h"
 #include "RegistrationVtk.h"
+#include "SamplePlayer.h"
 #include "StudySimulation.h"
 
 #include "MRMLTestUtilities.h"
@@ -26,8 +27,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <thread>
 #include <iostream>
 #include <sstream>
 
@@ -559,4 +563,441 @@ TEST(RegistrationWorkflow, HiddenSurfaceRemovalKeepsTheNoiselessPrimaryRegistrat
     EXPECT_LT(e, 0.2);
   }
   EXPECT_LT(f.Logic->GetResult("primaryRms"), 0.05);
+}
+
+namespace
+{
+// A workflow at surface acquisition with every stroke of a default session
+// recorded (the spare strokes left for the tests to add).
+struct AtSurface
+{
+  Fixture F;
+  sim::Session Session;
+  explicit AtSurface(std::uint64_t seed)
+  {
+    sim::SessionOptions options;
+    options.Seed = seed;
+    this->Session = sim::SimulateSession(this->F.Surface, this->F.Planned, options);
+    Workflow::SessionReport r = this->F.Logic->PlaySimulatedSession(this->Session, Workflow::LandmarkAcquisition);
+    EXPECT_TRUE(r.Success) << r.Message;
+    for (const auto& stroke : this->Session.Strokes)
+    {
+      this->AddStroke(stroke);
+    }
+    EXPECT_GE(this->F.Logic->GetNumberOfSurfacePoints(), 200);
+  }
+  Workflow::Result AddStroke(const std::vector<sim::PointerSample>& stroke)
+  {
+    reg::Points tips;
+    std::vector<double> times;
+    for (const auto& s : stroke)
+    {
+      tips.push_back(s.Tip);
+      times.push_back(s.Timestamp);
+    }
+    return this->F.Logic->AddSurfaceStroke(tips, times);
+  }
+  double LastTime() const { return this->Session.Strokes.back().back().Timestamp; }
+};
+} // namespace
+
+TEST(RegistrationWorkflow, SplitPrimaryRegistrationEqualsRegisterPrimary)
+{
+  for (std::uint64_t seed : { 3u, 8u })
+  {
+    SCOPED_TRACE(seed);
+    AtSurface whole(seed);
+    AtSurface split(seed);
+    ASSERT_EQ(State(whole.F.Logic), State(split.F.Logic));
+    Workflow::Result r = whole.F.Logic->RegisterPrimary(whole.LastTime());
+    ASSERT_TRUE(r.Success) << r.Message;
+
+    Workflow::Result refusal;
+    std::shared_ptr<Workflow::PrimaryJob> job = split.F.Logic->PreparePrimary(split.LastTime(), refusal);
+    ASSERT_TRUE(job) << refusal.Message;
+    // Preparing changes nothing: still at surface acquisition, no undo step.
+    EXPECT_EQ(split.F.Logic->GetCurrentStep(), Workflow::SurfaceAcquisition);
+    std::vector<double> fractions;
+    Workflow::ComputePrimaryJob(*job, [&](double f) { fractions.push_back(f); });
+    // 0 first, one step per ICP iteration (bounded by the iteration limit), 1 last.
+    ASSERT_EQ(fractions.size(), static_cast<size_t>(job->Icp.iterations) + 2);
+    EXPECT_EQ(fractions.front(), 0.0);
+    EXPECT_EQ(fractions.back(), 1.0);
+    EXPECT_TRUE(std::is_sorted(fractions.begin(), fractions.end()));
+    EXPECT_LT(fractions[fractions.size() - 2], 1.0);
+    EXPECT_TRUE(job->Error.empty()) << job->Error;
+    Workflow::Result applied = split.F.Logic->ApplyPrimary(*job);
+    ASSERT_TRUE(applied.Success) << applied.Message;
+    EXPECT_EQ(applied.Message, r.Message);
+
+    EXPECT_LT((split.F.Logic->GetPrimaryRegistration() - whole.F.Logic->GetPrimaryRegistration()).cwiseAbs().maxCoeff(),
+      1e-12);
+    EXPECT_EQ(State(split.F.Logic), State(whole.F.Logic));
+    EXPECT_EQ(split.F.Logic->GetCurrentStep(), Workflow::FiducialStorage);
+    EXPECT_EQ(split.F.Logic->GetUndoDescription(), "register the primary registration (ICP)");
+    // The applied job is spent: the step has moved on.
+    Workflow::Result again = split.F.Logic->ApplyPrimary(*job);
+    EXPECT_FALSE(again.Success);
+    EXPECT_NE(again.Message.find("belongs to the step 'surfaceAcquisition'"), std::string::npos) << again.Message;
+    // Undo takes the split result back as it does RegisterPrimary's.
+    ASSERT_TRUE(split.F.Logic->Undo());
+    ASSERT_TRUE(whole.F.Logic->Undo());
+    EXPECT_EQ(State(split.F.Logic), State(whole.F.Logic));
+    EXPECT_EQ(split.F.Logic->GetCurrentStep(), Workflow::SurfaceAcquisition);
+  }
+}
+
+TEST(RegistrationWorkflow, ApplyPrimaryRefusesWhenTheWorkflowChangedSincePrepare)
+{
+  struct Case
+  {
+    const char* Name;
+    std::function<void(AtSurface&)> Change;
+    const char* Phrase;
+  };
+  const Case cases[] = {
+    { "undo of the last stroke", [](AtSurface& a) { ASSERT_TRUE(a.F.Logic->Undo()); }, "changed since" },
+    { "a new surface stroke",
+      [](AtSurface& a) {
+        Workflow::Result r = a.AddStroke(a.Session.SpareStrokes.at(0));
+        ASSERT_TRUE(r.Success) << r.Message;
+      },
+      "changed since" },
+    { "new settings",
+      [](AtSurface& a) {
+        Workflow::Settings s = a.F.Logic->GetSettings();
+        s.MaximumIcpIterations = 7;
+        ASSERT_TRUE(a.F.Logic->SetSettings(s).Success);
+      },
+      "changed since" },
+    { "a surface point moved in the scene",
+      [](AtSurface& a) {
+        auto* cloud = vtkMRMLPointCloudNode::SafeDownCast(a.F.Logic->GetNode(Workflow::SurfacePointsRole()));
+        cloud->GetPoints()->SetPoint(0, 1.0, 2.0, 3.0);
+        cloud->GetPoints()->Modified();
+      },
+      "changed since" },
+  };
+  for (const Case& c : cases)
+  {
+    SCOPED_TRACE(c.Name);
+    AtSurface a(4);
+    Workflow::Result refusal;
+    std::shared_ptr<Workflow::PrimaryJob> job = a.F.Logic->PreparePrimary(a.LastTime(), refusal);
+    ASSERT_TRUE(job) << refusal.Message;
+    Workflow::ComputePrimaryJob(*job, nullptr);
+    ASSERT_TRUE(job->Error.empty()) << job->Error;
+    c.Change(a);
+    const std::string before = State(a.F.Logic);
+    const int undoBefore = a.F.Logic->GetNumberOfUndoSteps();
+    Workflow::Result r = a.F.Logic->ApplyPrimary(*job);
+    EXPECT_FALSE(r.Success);
+    EXPECT_NE(r.Message.find(c.Phrase), std::string::npos) << r.Message;
+    EXPECT_EQ(a.F.Logic->GetLastError(), r.Message);
+    EXPECT_EQ(State(a.F.Logic), before);
+    EXPECT_EQ(a.F.Logic->GetNumberOfUndoSteps(), undoBefore);
+    EXPECT_EQ(a.F.Logic->GetCurrentStep(), Workflow::SurfaceAcquisition);
+  }
+}
+
+TEST(RegistrationWorkflow, PreparePrimaryRefusesBadInputAndApplyRefusesAnUncomputedOrForeignJob)
+{
+  AtSurface a(6);
+  const std::string before = State(a.F.Logic);
+  Workflow::Result refusal;
+  EXPECT_FALSE(a.F.Logic->PreparePrimary(std::nan(""), refusal));
+  EXPECT_NE(refusal.Message.find("timestamp must be finite"), std::string::npos) << refusal.Message;
+  // Too few points: undo strokes until fewer than 200 remain.
+  AtSurface few(6);
+  while (few.F.Logic->GetNumberOfSurfacePoints() >= 200)
+  {
+    ASSERT_TRUE(few.F.Logic->Undo());
+  }
+  EXPECT_FALSE(few.F.Logic->PreparePrimary(few.LastTime(), refusal));
+  EXPECT_NE(refusal.Message.find("ICP needs at least 200 surface points"), std::string::npos) << refusal.Message;
+
+  std::shared_ptr<Workflow::PrimaryJob> job = a.F.Logic->PreparePrimary(a.LastTime(), refusal);
+  ASSERT_TRUE(job) << refusal.Message;
+  Workflow::Result r = a.F.Logic->ApplyPrimary(*job);
+  EXPECT_FALSE(r.Success);
+  EXPECT_NE(r.Message.find("has not been computed"), std::string::npos) << r.Message;
+  Workflow::ComputePrimaryJob(*job, nullptr);
+  // Another workflow (same scene contents, another logic) does not take it.
+  AtSurface other(6);
+  r = other.F.Logic->ApplyPrimary(*job);
+  EXPECT_FALSE(r.Success);
+  EXPECT_NE(r.Message.find("another workflow"), std::string::npos) << r.Message;
+  EXPECT_EQ(other.F.Logic->GetCurrentStep(), Workflow::SurfaceAcquisition);
+  EXPECT_EQ(State(a.F.Logic), before);
+  // A job whose ICP failed is refused with the ICP's reason.
+  Workflow::PrimaryJob broken = *job;
+  broken.Computed = false;
+  broken.SurfacePoints[0] = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  Workflow::ComputePrimaryJob(broken, nullptr);
+  r = a.F.Logic->ApplyPrimary(broken);
+  EXPECT_FALSE(r.Success);
+  EXPECT_NE(r.Message.find("ICP refused its input"), std::string::npos) << r.Message;
+  EXPECT_EQ(State(a.F.Logic), before);
+  EXPECT_TRUE(a.F.Logic->ApplyPrimary(*job).Success);
+}
+
+TEST(RegistrationWorkflow, ComputePrimaryJobRunsOnAThreadWhileTheSceneIsRead)
+{
+  AtSurface whole(11);
+  AtSurface split(11);
+  ASSERT_TRUE(whole.F.Logic->RegisterPrimary(whole.LastTime()).Success);
+  Workflow::Result refusal;
+  std::shared_ptr<Workflow::PrimaryJob> job = split.F.Logic->PreparePrimary(split.LastTime(), refusal);
+  ASSERT_TRUE(job) << refusal.Message;
+  const std::string before = State(split.F.Logic);
+  std::atomic<bool> done{ false };
+  std::thread worker([job, &done] {
+    Workflow::ComputePrimaryJob(*job, nullptr);
+    done = true;
+  });
+  // The GUI thread keeps reading the scene and the workflow meanwhile.
+  int reads = 0;
+  bool unchanged = true;
+  do
+  {
+    unchanged = unchanged && State(split.F.Logic) == before;
+    unchanged = unchanged && split.F.Logic->GetCurrentStep() == Workflow::SurfaceAcquisition;
+    ++reads;
+  } while (!done);
+  worker.join();
+  EXPECT_TRUE(unchanged);
+  EXPECT_GE(reads, 1);
+  ASSERT_TRUE(job->Computed);
+  Workflow::Result r = split.F.Logic->ApplyPrimary(*job);
+  ASSERT_TRUE(r.Success) << r.Message;
+  EXPECT_LT((split.F.Logic->GetPrimaryRegistration() - whole.F.Logic->GetPrimaryRegistration()).cwiseAbs().maxCoeff(),
+    1e-12);
+}
+
+TEST(RegistrationWorkflow, OpenIGTLinkSessionGivesTheSameTresAsTheInProcessSession)
+{
+  // The OR path (server -> loopback socket -> client -> workflow) against the
+  // in-process source: TRANSFORM messages carry float32, so tips move by up to
+  // |tip| * 2^-24 (~2e-5 mm here); the registrations, and the TREs, follow
+  // within 1e-4 mm.
+  for (std::uint64_t seed : { 2u, 7u })
+  {
+    SCOPED_TRACE(seed);
+    Fixture plain;
+    Fixture wire;
+    sim::SessionOptions options;
+    options.Seed = seed;
+    const sim::Session session = sim::SimulateSession(plain.Surface, plain.Planned, options);
+    Workflow::SessionReport a = plain.Logic->PlaySimulatedSession(session);
+    ASSERT_TRUE(a.Success) << a.Message;
+    sim::OpenIGTLinkSamplePlayer player;
+    Workflow::SessionReport b = wire.Logic->PlaySession(session, player);
+    ASSERT_TRUE(b.Success) << b.Message;
+    EXPECT_EQ(b.RefusedStrokes, a.RefusedStrokes);
+    EXPECT_EQ(wire.Logic->GetNumberOfSurfacePoints(), plain.Logic->GetNumberOfSurfacePoints());
+    EXPECT_EQ(player.MessagesReceived(), player.MessagesSent());
+    EXPECT_GT(player.MessagesSent(), static_cast<std::uint64_t>(plain.Logic->GetNumberOfSurfacePoints()));
+    const std::pair<Eigen::Matrix4d, Eigen::Matrix4d> registrations[] = {
+      { plain.Logic->GetInitialAlignment(), wire.Logic->GetInitialAlignment() },
+      { plain.Logic->GetPrimaryRegistration(), wire.Logic->GetPrimaryRegistration() },
+      { plain.Logic->GetSecondaryRegistration(), wire.Logic->GetSecondaryRegistration() } };
+    const Eigen::Matrix4d truths[] = { session.ModelToTracker, session.ModelToTracker, session.ModelToTrackerSecondary };
+    for (int k = 0; k < 3; ++k)
+    {
+      std::vector<double> ta = Tre(registrations[k].first, truths[k], Targets);
+      std::vector<double> tb = Tre(registrations[k].second, truths[k], Targets);
+      for (size_t i = 0; i < Targets.size(); ++i)
+      {
+        EXPECT_NEAR(tb[i], ta[i], 1e-4) << "registration " << k << " target " << i;
+      }
+    }
+    EXPECT_NEAR(wire.Logic->GetTaskCompletionTime(Workflow::SurfaceAcquisition),
+      plain.Logic->GetTaskCompletionTime(Workflow::SurfaceAcquisition), 1e-6);
+  }
+}
+
+TEST(RegistrationWorkflow, AStoppedTrackerConnectionEndsTheSessionWithAClearMessage)
+{
+  Fixture f;
+  sim::SessionOptions options;
+  options.Seed = 3;
+  const sim::Session session = sim::SimulateSession(f.Surface, f.Planned, options);
+  sim::OpenIGTLinkSamplePlayer player;
+  player.Stop();
+  Workflow::SessionReport r = f.Logic->PlaySession(session, player);
+  EXPECT_FALSE(r.Success);
+  EXPECT_NE(r.Message.find("the tracker connection failed"), std::string::npos) << r.Message;
+  EXPECT_NE(r.Message.find("closed"), std::string::npos) << r.Message;
+  EXPECT_EQ(f.Logic->GetCurrentStep(), Workflow::LandmarkAcquisition);
+  EXPECT_EQ(f.Logic->GetNextLandmarkIndex(), 0);
+}
+
+namespace
+{
+// A complete session with an optional post-resection push and trace.
+struct Refinable
+{
+  Fixture F;
+  sim::Session Session;
+  Refinable(double amplitude, std::uint64_t seed, int tracePoints = 400)
+  {
+    sim::SessionOptions options;
+    options.Seed = seed;
+    options.Deformation.Amplitude = amplitude;
+    options.Deformation.TracePoints = tracePoints;
+    this->Session = sim::SimulateSession(this->F.Surface, this->F.Planned, options);
+    Workflow::SessionReport r = this->F.Logic->PlaySimulatedSession(this->Session);
+    EXPECT_TRUE(r.Success) << r.Message;
+  }
+  reg::Points Trace() const
+  {
+    reg::Points points;
+    for (const auto& s : this->Session.PostResectionTrace)
+    {
+      points.push_back(s.Tip);
+    }
+    return points;
+  }
+  double MeanTre(const reg::Points& placed) const
+  {
+    const reg::Points truth = sim::TrueSecondaryPositions(this->Session, Targets);
+    double sum = 0.0;
+    for (size_t i = 0; i < Targets.size(); ++i)
+    {
+      sum += (placed[i] - truth[i]).norm();
+    }
+    return sum / static_cast<double>(Targets.size());
+  }
+};
+} // namespace
+
+TEST(RegistrationWorkflow, FfdRefinementOfTheSecondaryRegistrationFollowsADeformation)
+{
+  // An 8 mm tool-like push at the incision (sigma 25 mm) moves the markers
+  // with the organ, so the rigid secondary registration is off; the FFD of
+  // the model onto a 400-point trace of the deformed surface must bring the
+  // true targets (deformed with the organ) closer: the mean TRE over three
+  // sessions at least 8 % lower. Without a push it must not raise the TRE of
+  // any session by more than 0.25 mm (the documented bound).
+  double rigidSum = 0.0;
+  double refinedSum = 0.0;
+  for (std::uint64_t seed : { 1u, 2u, 3u })
+  {
+    SCOPED_TRACE(seed);
+    for (double amplitude : { 8.0, 0.0 })
+    {
+      Refinable r(amplitude, seed);
+      const double before = r.MeanTre(reg::TransformPoints(r.F.Logic->GetSecondaryRegistration(), Targets));
+      ASSERT_TRUE(r.F.Logic->StartStep(r.Session.RefinementStart).Success);
+      const double end = r.Session.PostResectionTrace.back().Timestamp;
+      Workflow::Result refined = r.F.Logic->RefineSecondary(r.Trace(), end);
+      ASSERT_TRUE(refined.Success) << refined.Message;
+      const double after = r.MeanTre(r.F.Logic->GetModelPointsInTracker(Targets));
+      if (amplitude > 0.0)
+      {
+        rigidSum += before;
+        refinedSum += after;
+      }
+      else
+      {
+        EXPECT_LE(after, before + 0.25);
+      }
+      EXPECT_LT(r.F.Logic->GetResult("refinementRmseAfter"), r.F.Logic->GetResult("refinementRmseBefore"));
+      EXPECT_GT(r.F.Logic->GetResult("refinementMinimumJacobian"), 0.0); // no fold
+      EXPECT_EQ(r.F.Logic->GetResult("refinementSurfacePoints"), 400.0);
+      EXPECT_NEAR(r.F.Logic->GetResult("tct.secondaryRefinement"), end - r.Session.RefinementStart, 1e-9);
+      // The model and the targets' transform hang under the refinement.
+      vtkMRMLNode* bspline = r.F.Logic->GetNode(Workflow::SecondaryRefinementRole());
+      ASSERT_NE(bspline, nullptr);
+      vtkMRMLTransformNode* parent =
+        vtkMRMLTransformNode::SafeDownCast(r.F.Logic->GetNode(Workflow::SecondaryRegistrationRole()))
+          ->GetParentTransformNode();
+      EXPECT_EQ(parent, bspline);
+      EXPECT_EQ(r.F.Logic->GetUndoDescription(), "refine the secondary registration (FFD)");
+    }
+  }
+  EXPECT_LT(refinedSum, 0.92 * rigidSum) << "rigid " << rigidSum / 3 << " mm, refined " << refinedSum / 3 << " mm";
+}
+
+TEST(RegistrationWorkflow, FfdRefinementRefusesBadInputAndUndoesExactly)
+{
+  Refinable r(8.0, 4);
+  const reg::Points trace = r.Trace();
+  const double t = r.Session.PostResectionTrace.back().Timestamp;
+  const std::string before = State(r.F.Logic);
+  const int nodes = r.F.Scene->GetNumberOfNodes();
+  const int undo = r.F.Logic->GetNumberOfUndoSteps();
+  reg::Points withNan = trace;
+  withNan[17].y() = std::nan("");
+  reg::Points far = trace;
+  // 20 mm above the organ, along the tracker's up (the camera's side).
+  far[5] += Eigen::Vector3d(0.0, 0.0, 20.0) + (far[5] - reg::TransformPoint(r.Session.ModelToTrackerSecondary,
+                                                      Eigen::Vector3d::Zero())).normalized() * 20.0;
+  const struct
+  {
+    reg::Points Points;
+    double Time;
+    const char* Phrase;
+  } cases[] = {
+    { reg::Points(trace.begin(), trace.begin() + 60), t, "needs at least 100 surface points, got 60" },
+    { withNan, t, "surface point 17 is NaN or infinite" },
+    { far, t, "from the model under the secondary registration" },
+    { trace, std::nan(""), "timestamp must be finite" },
+  };
+  for (const auto& c : cases)
+  {
+    SCOPED_TRACE(c.Phrase);
+    Workflow::Result res = r.F.Logic->RefineSecondary(c.Points, c.Time);
+    EXPECT_FALSE(res.Success);
+    EXPECT_NE(res.Message.find(c.Phrase), std::string::npos) << res.Message;
+    EXPECT_EQ(State(r.F.Logic), before);
+    EXPECT_EQ(r.F.Scene->GetNumberOfNodes(), nodes);
+    EXPECT_EQ(r.F.Logic->GetNumberOfUndoSteps(), undo);
+  }
+  // Before the secondary registration: refused too.
+  {
+    AtSurface early(4);
+    Workflow::Result res = early.F.Logic->RefineSecondary(trace, t);
+    EXPECT_FALSE(res.Success);
+    EXPECT_NE(res.Message.find("belongs to the step 'complete'"), std::string::npos) << res.Message;
+  }
+  ASSERT_TRUE(r.F.Logic->RefineSecondary(trace, t).Success);
+  EXPECT_GT(r.F.Scene->GetNumberOfNodes(), nodes);
+  Workflow::Result twice = r.F.Logic->RefineSecondary(trace, t);
+  EXPECT_FALSE(twice.Success);
+  EXPECT_NE(twice.Message.find("refined already"), std::string::npos) << twice.Message;
+  // Undo: the B-spline and the trace leave the scene, the hierarchy is as before.
+  ASSERT_TRUE(r.F.Logic->Undo());
+  EXPECT_EQ(State(r.F.Logic), before);
+  EXPECT_EQ(r.F.Scene->GetNumberOfNodes(), nodes);
+  EXPECT_EQ(r.F.Logic->GetNode(Workflow::SecondaryRefinementRole()), nullptr);
+  EXPECT_EQ(vtkMRMLTransformNode::SafeDownCast(r.F.Logic->GetNode(Workflow::SecondaryRegistrationRole()))
+              ->GetParentTransformNode(),
+    nullptr);
+  EXPECT_LT((r.F.Logic->GetModelPointsInTracker(Targets)[0] -
+              reg::TransformPoint(r.F.Logic->GetSecondaryRegistration(), Targets[0]))
+              .norm(),
+    1e-9);
+}
+
+TEST(RegistrationWorkflow, RecomputeRefitsTheFfdRefinementFromItsStoredTrace)
+{
+  Refinable r(8.0, 5);
+  ASSERT_TRUE(r.F.Logic->RefineSecondary(r.Trace(), r.Session.PostResectionTrace.back().Timestamp).Success);
+  const reg::Points placed = r.F.Logic->GetModelPointsInTracker(Targets);
+  const double rmse = r.F.Logic->GetResult("refinementRmseAfter");
+  // A rerun refits the refinement from the stored trace: the same result.
+  Workflow::Result re = r.F.Logic->Recompute(Workflow::SecondaryRegistration);
+  ASSERT_TRUE(re.Success) << re.Message;
+  // Reruns of the FFD agree to about 1e-4 mm (measured; not to the last bit):
+  // the bound is a regression tolerance, far below the TRE it changes.
+  EXPECT_NEAR(r.F.Logic->GetResult("refinementRmseAfter"), rmse, 1e-6);
+  const reg::Points again = r.F.Logic->GetModelPointsInTracker(Targets);
+  for (size_t i = 0; i < Targets.size(); ++i)
+  {
+    EXPECT_LT((again[i] - placed[i]).norm(), 1e-3) << i;
+  }
+  EXPECT_EQ(vtkMRMLTransformNode::SafeDownCast(r.F.Logic->GetNode(Workflow::SecondaryRegistrationRole()))
+              ->GetParentTransformNode(),
+    r.F.Logic->GetNode(Workflow::SecondaryRefinementRole()));
 }
