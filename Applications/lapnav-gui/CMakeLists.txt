@@ -2,7 +2,8 @@
 set(CMAKE_AUTOMOC ON)
 add_library(LapNavGuiApp STATIC qLapNavMainWindow.cxx)
 target_include_directories(LapNavGuiApp PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(LapNavGuiApp PUBLIC LapNavWidgets LapNavRegistrationModuleWidgets LapNavMRML Qt5::Widgets
+target_link_libraries(LapNavGuiApp PUBLIC LapNavWidgets LapNavRegistrationModuleWidgets LapNavSegmentationModuleWidgets
+  LapNavOverlayModuleWidgets LapNavMRML Qt5::Widgets
   PRIVATE VTK::GUISupportQt)
 add_executable(lapnav-gui main.cxx)
 target_compile_definitions(lapnav-gui PRIVATE LAPNAV_VERSION="${PROJECT_VERSION}")

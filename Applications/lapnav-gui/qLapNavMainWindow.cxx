@@ -8,7 +8,11 @@
 #include "qMRMLSliceView.h"
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
+#include "qSlicerOverlayView.h"
 #include "qSlicerRegistrationModuleWidget.h"
+#include "qSlicerRegistrationReportWidget.h"
+#include "qSlicerRegistrationWorkflowWidget.h"
+#include "qSlicerSegmentationModuleWidget.h"
 
 #include "vtkMRMLLinearTransformNode.h"
 #include "vtkMRMLModelNode.h"
@@ -34,14 +38,17 @@
 #include <QSplitter>
 #include <QStackedWidget>
 #include <QStatusBar>
+#include <QTabWidget>
 #include <QTimer>
 #include <QVBoxLayout>
 #include <QWindow>
 
+#include <vtkCamera.h>
 #include <vtkCommand.h>
 #include <vtkNew.h>
 #include <vtkSmartPointer.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <vector>
 
@@ -66,6 +73,11 @@ struct qLapNavMainWindow::Private
   qMRMLNodeComboBox* AlignmentTransform = nullptr;
   qMRMLTransformSliders* Alignment = nullptr;
   qSlicerRegistrationModuleWidget* Registration = nullptr;
+  qSlicerSegmentationModuleWidget* Segmentation = nullptr;
+  qSlicerRegistrationWorkflowWidget* Workflow = nullptr;
+  qSlicerRegistrationReportWidget* Report = nullptr;
+  qSlicerOverlayView* Overlay = nullptr;
+  QTabWidget* Views = nullptr;
   qMRMLThreeDView* View = nullptr;
   qMRMLSliceView* Slice = nullptr;
   qLapNavTaskRunner* Runner = nullptr;
@@ -142,8 +154,10 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   };
   d->ReportError = [this](const QString& message) { QMessageBox::critical(this, tr("LapNav"), message); };
 
-  // Views on the right: 3D, and a CT slice with the segmentation outline.
-  auto* views = new QSplitter(Qt::Horizontal, this);
+  // Views on the right: 3D and a CT slice with the segmentation outline, or
+  // the AR view (the laparoscope frame with the registered models).
+  d->Views = new QTabWidget(this);
+  auto* views = new QSplitter(Qt::Horizontal, d->Views);
   d->View = new qMRMLThreeDView(views);
   d->Slice = new qMRMLSliceView(views);
   views->addWidget(d->View);
@@ -151,7 +165,10 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   views->setStretchFactor(0, 3);
   views->setStretchFactor(1, 2);
   views->setSizes({ 480, 320 });
-  this->setCentralWidget(views);
+  d->Overlay = new qSlicerOverlayView(d->Views);
+  d->Views->addTab(views, tr("3D and slice"));
+  d->Views->addTab(d->Overlay, tr("AR view"));
+  this->setCentralWidget(d->Views);
 
   // Module selector and panels on the left.
   auto* dock = new QDockWidget(tr("Modules"), this);
@@ -188,16 +205,56 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   connect(d->PickUpTool, &QComboBox::currentTextChanged, this,
     [this](const QString& name) { d->Alignment->setTrackedToolSource(d->Tracker, name); });
   d->Registration = new qSlicerRegistrationModuleWidget(d->Panels);
+  d->Segmentation = new qSlicerSegmentationModuleWidget(d->Panels);
+  d->Workflow = new qSlicerRegistrationWorkflowWidget(d->Panels);
+  d->Report = new qSlicerRegistrationReportWidget(d->Panels);
+  // The AR view carries its own controls; its module page says where it is.
+  auto* overlayPage = new QLabel(tr("<p>The <b>AR view</b> on the right draws the scene's models, targets and "
+                                    "fiducials over the laparoscope frame through the camera calibration and the "
+                                    "CameraToWorld transform.</p><p>Open a frame or a video, the calibration "
+                                    "folder, and choose the camera pose there; it redraws whenever a model, "
+                                    "markups list or transform changes.</p>"),
+    d->Panels);
+  overlayPage->setWordWrap(true);
+  overlayPage->setAlignment(Qt::AlignTop | Qt::AlignLeft);
   for (auto page : { std::make_pair(QStringLiteral("Data"), static_cast<QWidget*>(d->Data)),
+         std::make_pair(QStringLiteral("Segmentation"), static_cast<QWidget*>(d->Segmentation)),
          std::make_pair(QStringLiteral("Alignment"), alignmentPage),
-         std::make_pair(QStringLiteral("Registration"), static_cast<QWidget*>(d->Registration)) })
+         std::make_pair(QStringLiteral("Registration"), static_cast<QWidget*>(d->Registration)),
+         std::make_pair(QStringLiteral("Workflow"), static_cast<QWidget*>(d->Workflow)),
+         std::make_pair(QStringLiteral("Report"), static_cast<QWidget*>(d->Report)),
+         std::make_pair(QStringLiteral("Overlay"), static_cast<QWidget*>(overlayPage)) })
   {
     d->ModuleNames << page.first;
     d->ModuleSelector->addItem(page.first);
     d->Panels->addWidget(page.second);
   }
-  connect(d->ModuleSelector, QOverload<int>::of(&QComboBox::currentIndexChanged), d->Panels,
-    &QStackedWidget::setCurrentIndex);
+  connect(d->ModuleSelector, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this](int index) {
+    d->Panels->setCurrentIndex(index);
+    // The views that go with the module: the AR view for the overlay, the
+    // 3D and slice views for the modules that work on them.
+    const QString name = d->ModuleNames.value(index);
+    if (name == "Overlay")
+    {
+      d->Views->setCurrentIndex(1);
+    }
+    else if (name == "Segmentation" || name == "Data" || name == "Workflow")
+    {
+      d->Views->setCurrentIndex(0);
+    }
+  });
+  d->Segmentation->setSliceView(d->Slice);
+  d->Segmentation->setThreeDView(d->View);
+  // The 3D view turns to the point the workflow asks for next.
+  connect(d->Workflow, &qSlicerRegistrationWorkflowWidget::pointToAcquireChanged, this,
+    [this](const QString& label, double r, double a, double s) {
+      if (label.isEmpty() || !std::isfinite(r) || !std::isfinite(a) || !std::isfinite(s))
+      {
+        return;
+      }
+      d->View->camera()->SetFocalPoint(r, a, s);
+      d->View->updateNow();
+    });
   connect(d->AlignmentTransform, &qMRMLNodeComboBox::currentNodeChanged, this, [this](vtkMRMLNode* node) {
     auto* transform = vtkMRMLLinearTransformNode::SafeDownCast(node);
     d->Alignment->setMRMLTransformNode(transform);
@@ -337,6 +394,9 @@ qLapNavMainWindow::qLapNavMainWindow(QWidget* parent) : QMainWindow(parent), d(n
   d->Data->setMRMLScene(d->Scene);
   d->AlignmentTransform->setMRMLScene(d->Scene);
   d->Registration->setMRMLScene(d->Scene);
+  d->Segmentation->setTaskRunner(d->Runner);
+  d->Workflow->setTaskRunner(d->Runner);
+  this->setPanelsScene();
   d->ObserveForChanges();
   this->resize(1280, 800);
 }
@@ -374,10 +434,19 @@ void qLapNavMainWindow::disconnectTracker()
   this->setTrackedToolSource(nullptr);
 }
 
+void qLapNavMainWindow::setPanelsScene()
+{
+  d->Segmentation->setMRMLScene(d->Scene);
+  d->Workflow->setMRMLScene(d->Scene);
+  d->Report->setMRMLScene(d->Scene);
+  d->Overlay->setMRMLScene(d->Scene);
+}
+
 void qLapNavMainWindow::setTrackedToolSource(lapnav::tracking::TrackedToolSource* source)
 {
   // The panels let go of the old source before it is destroyed.
   d->Alignment->setTrackedToolSource(source, d->PickUpTool->currentText());
+  d->Workflow->setToolSource(source);
   d->Tracker = source;
   if (d->Client && d->Client.get() != source)
   {
@@ -431,6 +500,31 @@ qMRMLTransformSliders* qLapNavMainWindow::alignmentPanel() const
 qSlicerRegistrationModuleWidget* qLapNavMainWindow::registrationPanel() const
 {
   return d->Registration;
+}
+
+qSlicerSegmentationModuleWidget* qLapNavMainWindow::segmentationPanel() const
+{
+  return d->Segmentation;
+}
+
+qSlicerRegistrationWorkflowWidget* qLapNavMainWindow::workflowPanel() const
+{
+  return d->Workflow;
+}
+
+qSlicerRegistrationReportWidget* qLapNavMainWindow::reportPanel() const
+{
+  return d->Report;
+}
+
+qSlicerOverlayView* qLapNavMainWindow::overlayView() const
+{
+  return d->Overlay;
+}
+
+QString qLapNavMainWindow::currentViewLayout() const
+{
+  return d->Views->tabText(d->Views->currentIndex());
 }
 
 qLapNavTaskRunner* qLapNavMainWindow::taskRunner() const
@@ -551,6 +645,9 @@ bool qLapNavMainWindow::openScene(const QString& fileName)
     vtkMRMLSegmentationNode::SafeDownCast(d->Scene->GetFirstNodeByClass("vtkMRMLSegmentationNode")));
   // The alignment panel starts on the scene's first linear transform.
   d->AlignmentTransform->setCurrentNode(d->Scene->GetFirstNodeByClass("vtkMRMLLinearTransformNode"));
+  // A saved workflow resumes where it stopped, and its report is shown.
+  d->Workflow->resumeWorkflow();
+  d->Report->refresh();
   return true;
 }
 

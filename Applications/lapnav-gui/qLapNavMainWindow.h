@@ -1,5 +1,7 @@
 // The lapnav-gui main window, laid out as Slicer's: a module selector and the
-// module's panel on the left, the views on the right, File > Open/Save scene
+// module's panel on the left (Data, Segmentation, Alignment, Registration,
+// Workflow, Report, Overlay), the views on the right (3D and CT slice, or
+// the AR view of the laparoscope image), File > Open/Save scene
 // through the scene library with recent files, and a question before
 // unsaved changes are lost.
 #ifndef qLapNavMainWindow_h
@@ -17,7 +19,11 @@ class qMRMLDataTreeWidget;
 class qMRMLSliceView;
 class qMRMLThreeDView;
 class qMRMLTransformSliders;
+class qSlicerOverlayView;
 class qSlicerRegistrationModuleWidget;
+class qSlicerRegistrationReportWidget;
+class qSlicerRegistrationWorkflowWidget;
+class qSlicerSegmentationModuleWidget;
 namespace lapnav
 {
 namespace tracking
@@ -39,6 +45,13 @@ public:
   qMRMLDataTreeWidget* dataPanel() const;
   qMRMLTransformSliders* alignmentPanel() const;
   qSlicerRegistrationModuleWidget* registrationPanel() const;
+  qSlicerSegmentationModuleWidget* segmentationPanel() const;
+  qSlicerRegistrationWorkflowWidget* workflowPanel() const;
+  qSlicerRegistrationReportWidget* reportPanel() const;
+  /// The AR view (right-hand side, "AR view" tab).
+  qSlicerOverlayView* overlayView() const;
+  /// "3D and slice" or "AR view": the views shown on the right.
+  QString currentViewLayout() const;
   qLapNavTaskRunner* taskRunner() const;
 
   /// Module panel names, in the selector's order ("Data", "Alignment", ...).
@@ -87,6 +100,8 @@ private:
   std::unique_ptr<Private> d;
   /// True when it is fine to drop the scene (saved, discarded, or unchanged).
   bool maybeSave();
+  /// Gives the module panels the scene (again after it was replaced).
+  void setPanelsScene();
 };
 
 #endif

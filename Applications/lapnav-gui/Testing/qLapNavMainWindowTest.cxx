@@ -8,6 +8,7 @@
 #include "qMRMLThreeDView.h"
 #include "qMRMLTransformSliders.h"
 #include "qSlicerRegistrationModuleWidget.h"
+#include "qSlicerSegmentationModuleWidget.h"
 #include "qMRMLNodeComboBox.h"
 #include "qMRMLWidgetsTestEnvironment.h"
 
@@ -125,7 +126,8 @@ TEST_F(MainWindow, OpensTheSampleSceneIntoViewsAndPanels)
   vtkMRMLNode* kidney = w.Main.mrmlScene()->GetFirstNodeByName("Kidney");
   ASSERT_NE(kidney, nullptr);
   EXPECT_NE(w.Main.dataPanel()->itemForNode(kidney), nullptr);
-  EXPECT_EQ(w.Main.moduleNames(), QStringList({ "Data", "Alignment", "Registration" }));
+  EXPECT_EQ(w.Main.moduleNames(),
+    QStringList({ "Data", "Segmentation", "Alignment", "Registration", "Workflow", "Report", "Overlay" }));
   // The slice view shows the CT: 80 mm wide at its 5 mm voxel size, and its middle slice.
   ASSERT_EQ(w.Main.sliceView()->volumeNode(), w.Main.mrmlScene()->GetFirstNodeByName("CT"));
   EXPECT_EQ(w.Main.sliceView()->sliceImage().width(), 16);
@@ -138,6 +140,28 @@ TEST_F(MainWindow, OpensTheSampleSceneIntoViewsAndPanels)
   ASSERT_EQ(w.Errors.size(), 1);
   EXPECT_TRUE(w.Errors[0].contains("broken.mrml")) << w.Errors[0].toStdString();
   EXPECT_NE(w.Main.mrmlScene()->GetFirstNodeByName("Kidney"), nullptr);
+}
+
+TEST_F(MainWindow, ModulesBringTheirViewsAndSliceClicksPlaceSeeds)
+{
+  const std::string path = WriteSampleScene(this->Dir);
+  Window w;
+  w.Main.show();
+  ASSERT_TRUE(w.Main.openScene(QString::fromStdString(path)));
+  w.Main.selectModule("Overlay");
+  EXPECT_EQ(w.Main.currentViewLayout(), QString("AR view"));
+  w.Main.selectModule("Segmentation");
+  EXPECT_EQ(w.Main.currentViewLayout(), QString("3D and slice"));
+  // A click in the window's slice view is a seed of the segmentation panel.
+  emit w.Main.sliceView()->positionClicked(5.0, 10.0, 15.0);
+  vtkMRMLMarkupsFiducialNode* seeds = w.Main.segmentationPanel()->seedNode();
+  ASSERT_NE(seeds, nullptr);
+  ASSERT_EQ(seeds->GetNumberOfControlPoints(), 1);
+  double p[3];
+  seeds->GetNthControlPointPosition(0, p);
+  EXPECT_DOUBLE_EQ(p[0], 5.0);
+  EXPECT_DOUBLE_EQ(p[1], 10.0);
+  EXPECT_DOUBLE_EQ(p[2], 15.0);
 }
 
 TEST_F(MainWindow, AlignmentSlidersMoveTheModelAndMarkTheSceneChanged)
