@@ -50,7 +50,17 @@ std::string ReadFile(const std::string& path)
 
 void WriteFile(const std::string& path, const std::string& content)
 {
+  // Tests write files into folders of their own making ("nocalib/readme.txt").
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty())
+  {
+    std::filesystem::create_directories(parent);
+  }
   std::ofstream out(path, std::ios::binary);
   out << content;
+  if (!out)
+  {
+    throw std::runtime_error("test setup: cannot write " + path);
+  }
 }
 } // namespace mrmltest

@@ -148,7 +148,7 @@ TEST(LapnavReconstruct, RefusesBadInput)
   mrmltest::WriteFile(dir.File("nocalib/readme.txt"), "nothing here");
   const Case cases[] = {
     { "--left " + left + " --right " + Q(board + "/right-1095.png") + calib + out, 1, "sizes differ" },
-    { "--left " + left + " --right " + right + " --calib " + Q(dir.File("nocalib")) + out, 1, "calib" },
+    { "--left " + left + " --right " + right + " --calib " + Q(dir.File("nocalib")) + out, 1, "holds no stereo calibration" },
     { "--left " + left + " --right " + right + " --calib " + Q(dir.File("missing")) + out, 1, "does not exist" },
     { "--left " + left + " --right " + right + calib + " --mask " + Q(dir.File("empty_mask.pgm")) + out, 1,
       "mask selects no pixel" },

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 namespace
 {
@@ -85,6 +86,14 @@ TEST(RegistrationPanel, RunShowsTheLogicsFreAndFlagsTheWorstPair)
   }
   EXPECT_EQ(panel.flaggedRow(), 2); // the displaced point
   EXPECT_EQ(panel.residualTable()->item(2, 0)->text(), QString("L3"));
+  if (const char* dir = std::getenv("LAPNAV_SCREENSHOT_DIR"))
+  {
+    // The picture of the panel in the user guide, at the width of the window's module column.
+    panel.resize(460, 520);
+    panel.show();
+    QTest::qWait(50);
+    EXPECT_TRUE(panel.grab().save(QString::fromUtf8(dir) + "/gui-registration.png", "PNG"));
+  }
 
   // The new output transform is selected and holds the result.
   auto* output = vtkMRMLLinearTransformNode::SafeDownCast(panel.outputSelector()->currentNode());
