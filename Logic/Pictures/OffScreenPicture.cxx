@@ -22,6 +22,32 @@ namespace lapnav
 {
 namespace pictures
 {
+namespace
+{
+// One X connection for every off-screen window of the process, opened once
+// with retries. Left to VTK, each window opens its own and VTK aborts the
+// process when that fails, which a loaded Xvfb does now and then. Xlib is
+// made thread-safe first: windows may render on worker threads (the GUI's
+// AR view), and they share this connection.
+Display* SharedDisplay()
+{
+  static std::once_flag once;
+  static Display* shared = nullptr;
+  std::call_once(once, [] {
+    XInitThreads();
+    for (int attempt = 0; attempt < 40 && !shared; ++attempt)
+    {
+      shared = XOpenDisplay(nullptr);
+      if (!shared)
+      {
+        ::usleep(50000);
+      }
+    }
+  });
+  return shared;
+}
+} // namespace
+
 bool OffScreenRenderingAvailable(std::string* why)
 {
   const char* display = std::getenv("DISPLAY");
@@ -33,22 +59,16 @@ bool OffScreenRenderingAvailable(std::string* why)
     }
     return false;
   }
-  // Opening the display once answers for the process; VTK opens its own.
-  static std::once_flag once;
-  static bool reachable = false;
-  std::call_once(once, [] {
-    if (Display* d = XOpenDisplay(nullptr))
-    {
-      reachable = true;
-      XCloseDisplay(d);
-    }
-  });
-  if (!reachable && why)
+  if (SharedDisplay())
+  {
+    return true;
+  }
+  if (why)
   {
     *why = std::string("no X display for off-screen rendering (cannot open DISPLAY=") + display +
       "): run under xvfb-run";
   }
-  return reachable;
+  return false;
 }
 
 vtkSmartPointer<vtkRenderWindow> NewOffScreenWindow(int width, int height)
@@ -64,6 +84,7 @@ vtkSmartPointer<vtkRenderWindow> NewOffScreenWindow(int width, int height)
       " is outside 16..8192 pixels");
   }
   auto window = vtkSmartPointer<vtkRenderWindow>::New();
+  window->SetDisplayId(SharedDisplay());
   window->SetOffScreenRendering(1);
   window->SetSize(width, height);
   window->SetMultiSamples(8);

@@ -155,6 +155,34 @@ void CheckOptions(const SessionOptions& o)
     "Deformation.TracePoints must be in [0, 100000], got " + std::to_string(d.TracePoints));
   Require(!o.IncisionCentre || o.IncisionCentre->allFinite(), "IncisionCentre must be finite");
 }
+
+// An area-uniform random point of the triangles `reachable` (total area
+// `area`): the pointer's contact, and the triangle it lies on.
+Eigen::Vector3d RandomSurfacePoint(Random& random, const Surface& model, const Geometry& g,
+  const std::vector<int>& reachable, double area, int& triangle)
+{
+  double pick = random.Uniform(0.0, area);
+  triangle = reachable.back();
+  for (int i : reachable)
+  {
+    pick -= g.TriangleAreas[i];
+    if (pick <= 0.0)
+    {
+      triangle = i;
+      break;
+    }
+  }
+  const auto& t = model.triangles[triangle];
+  double u = random.Uniform();
+  double v = random.Uniform();
+  if (u + v > 1.0)
+  {
+    u = 1.0 - u;
+    v = 1.0 - v;
+  }
+  return model.points[t[0]] + u * (model.points[t[1]] - model.points[t[0]]) +
+    v * (model.points[t[2]] - model.points[t[0]]);
+}
 } // namespace
 
 Eigen::Matrix4d RigidAbout(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& centre, const Eigen::Vector3d& translation)
@@ -303,27 +331,8 @@ Session SimulateSession(const Surface& model, const Points& plannedLandmarks, co
     }
     clock += Duration(random, timing.StrokeSeconds, timing.Variability);
     // An area-weighted random start on the reachable part.
-    double pick = random.Uniform(0.0, reachableArea);
-    int triangle = reachable.back();
-    for (int i : reachable)
-    {
-      pick -= g.TriangleAreas[i];
-      if (pick <= 0.0)
-      {
-        triangle = i;
-        break;
-      }
-    }
-    const auto& t = model.triangles[triangle];
-    double u = random.Uniform();
-    double v = random.Uniform();
-    if (u + v > 1.0)
-    {
-      u = 1.0 - u;
-      v = 1.0 - v;
-    }
-    Eigen::Vector3d contact = model.points[t[0]] + u * (model.points[t[1]] - model.points[t[0]]) +
-      v * (model.points[t[2]] - model.points[t[0]]);
+    int triangle = 0;
+    Eigen::Vector3d contact = RandomSurfacePoint(random, model, g, reachable, reachableArea, triangle);
     Eigen::Vector3d normal = g.TriangleNormals[triangle];
     Eigen::Vector3d heading = Tangent(random.UnitVector(), normal).normalized();
     const double length = random.Uniform(options.MinimumStrokeLength, options.MaximumStrokeLength);
@@ -455,27 +464,8 @@ Session SimulateSession(const Surface& model, const Points& plannedLandmarks, co
     session.RefinementStart = clock;
     for (int k = 0; k < push.TracePoints; ++k)
     {
-      double pick = traceRandom.Uniform(0.0, reachableArea);
-      int triangle = reachable.back();
-      for (int i : reachable)
-      {
-        pick -= g.TriangleAreas[i];
-        if (pick <= 0.0)
-        {
-          triangle = i;
-          break;
-        }
-      }
-      const auto& t = model.triangles[triangle];
-      double u = traceRandom.Uniform();
-      double v = traceRandom.Uniform();
-      if (u + v > 1.0)
-      {
-        u = 1.0 - u;
-        v = 1.0 - v;
-      }
-      const Eigen::Vector3d contact = model.points[t[0]] + u * (model.points[t[1]] - model.points[t[0]]) +
-        v * (model.points[t[2]] - model.points[t[0]]);
+      int triangle = 0;
+      const Eigen::Vector3d contact = RandomSurfacePoint(traceRandom, model, g, reachable, reachableArea, triangle);
       clock += options.PointSpacing / timing.TracingSpeed;
       session.PostResectionTrace.push_back({ registration::TransformPoint(session.ModelToTrackerSecondary,
                                                DeformedModelPoint(session, contact)) +

@@ -46,6 +46,19 @@ const char* const StepNames[] = { "planning", "landmarkAcquisition", "surfaceAcq
 const char* const StepTitles[] = { "planning", "landmark acquisition", "surface acquisition", "fiducial storage",
   "secondary registration", "complete" };
 
+// How many distances exceed `limit`, and the largest of them all.
+int CountBeyond(const std::vector<double>& distances, double limit, double& largest)
+{
+  int count = 0;
+  largest = 0.0;
+  for (double d : distances)
+  {
+    count += d > limit ? 1 : 0;
+    largest = std::max(largest, d);
+  }
+  return count;
+}
+
 // Every node the workflow keeps, with the class it must have.
 struct RoleClass
 {
@@ -1054,13 +1067,8 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::A
     inModel.push_back(reg::TransformPoint(trackerToModel, tips[i]));
   }
   std::vector<double> distances = this->DistancesFromModel(inModel);
-  int far = 0;
   double farthest = 0.0;
-  for (double d : distances)
-  {
-    far += d > s.MaximumDistanceFromSurface ? 1 : 0;
-    farthest = std::max(farthest, d);
-  }
+  const int far = CountBeyond(distances, s.MaximumDistanceFromSurface, farthest);
   if (far > 0)
   {
     return this->Refuse("surface acquisition: " + std::to_string(far) + " of the stroke's " +
@@ -1530,13 +1538,8 @@ vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::R
   const Settings s = this->GetSettings();
   std::vector<double> distances =
     this->DistancesFromModel(reg::TransformPoints(this->GetSecondaryRegistration().inverse(), trackerSurfacePoints));
-  int far = 0;
   double farthest = 0.0;
-  for (double d : distances)
-  {
-    far += d > s.MaximumDistanceFromSurface ? 1 : 0;
-    farthest = std::max(farthest, d);
-  }
+  const int far = CountBeyond(distances, s.MaximumDistanceFromSurface, farthest);
   if (far > 0)
   {
     return this->Refuse("secondary refinement: " + std::to_string(far) + " of the " + std::to_string(count) +
