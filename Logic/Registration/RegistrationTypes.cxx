@@ -98,6 +98,34 @@ Points ComputeVertexNormals(const Points& vertices, const std::vector<std::array
   return normals;
 }
 
+Points ComputeOutwardVertexNormals(const Points& vertices, const std::vector<std::array<int, 3>>& triangles,
+  Eigen::Vector3d* centroid)
+{
+  Points normals = ComputeVertexNormals(vertices, triangles);
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : vertices)
+  {
+    centre += p / static_cast<double>(vertices.size());
+  }
+  double outward = 0.0;
+  for (size_t i = 0; i < normals.size(); ++i)
+  {
+    outward += normals[i].dot(vertices[i] - centre);
+  }
+  if (outward < 0.0)
+  {
+    for (Eigen::Vector3d& n : normals)
+    {
+      n = -n;
+    }
+  }
+  if (centroid)
+  {
+    *centroid = centre;
+  }
+  return normals;
+}
+
 Surface DensifySurface(const Surface& surface, double spacing)
 {
   if (!(spacing > 0.0) || !std::isfinite(spacing))

@@ -49,6 +49,11 @@ void RequireSimilarityTransform(const Eigen::Matrix4d& transform, const std::str
 /// Unit area-weighted vertex normals of a triangle mesh (vertices with no
 /// triangle get the zero vector). Throws std::invalid_argument on bad indices.
 Points ComputeVertexNormals(const Points& vertices, const std::vector<std::array<int, 3>>& triangles);
+/// The same, turned as a whole so that they point away from the vertices'
+/// centroid on balance (a mesh stored with inward winding gets outward
+/// normals); the centroid is returned when asked for.
+Points ComputeOutwardVertexNormals(const Points& vertices, const std::vector<std::array<int, 3>>& triangles,
+  Eigen::Vector3d* centroid = nullptr);
 
 /// A denser point set on a triangle mesh: every vertex plus, on each triangle,
 /// a regular barycentric grid whose step along the longest edge is at most

@@ -43,23 +43,7 @@ const Kidney* LoadKidney()
       return k;
     }
     k.surface = regtest::LoadSurface(path);
-    k.normals = reg::ComputeVertexNormals(k.surface.points, k.surface.triangles);
-    for (const auto& p : k.surface.points)
-    {
-      k.centroid += p / static_cast<double>(k.surface.points.size());
-    }
-    double outward = 0;
-    for (size_t i = 0; i < k.normals.size(); ++i)
-    {
-      outward += k.normals[i].dot(k.surface.points[i] - k.centroid);
-    }
-    if (outward < 0)
-    {
-      for (auto& n : k.normals)
-      {
-        n = -n;
-      }
-    }
+    k.normals = reg::ComputeOutwardVertexNormals(k.surface.points, k.surface.triangles, &k.centroid);
     k.locations = def::SpreadLocations<3>(k.surface.points, 10);
     return k;
   }();

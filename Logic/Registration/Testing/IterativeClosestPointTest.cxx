@@ -568,6 +568,26 @@ TEST(RegistrationTypes, NormalsOfAPlaneAndTheVtkConversion)
     EXPECT_LT((n - Eigen::Vector3d(0, 0, 1)).norm(), 1e-12);
   EXPECT_THROW(ComputeVertexNormals(square, { { 0, 1, 7 } }), std::invalid_argument);
 
+  // A tetrahedron wound inwards (and again outwards): the outward normals
+  // point away from its centroid either way, and the centroid comes back.
+  const Points tetra = { { 0, 0, 0 }, { 10, 0, 0 }, { 0, 10, 0 }, { 0, 0, 10 } };
+  const std::vector<std::array<int, 3>> inward = { { 0, 1, 2 }, { 0, 3, 1 }, { 0, 2, 3 }, { 1, 3, 2 } };
+  const std::vector<std::array<int, 3>> outward = [&] {
+    std::vector<std::array<int, 3>> flipped = inward;
+    for (auto& t : flipped)
+      std::swap(t[1], t[2]);
+    return flipped;
+  }();
+  for (const auto* winding : { &inward, &outward })
+  {
+    Eigen::Vector3d centroid;
+    const Points n = ComputeOutwardVertexNormals(tetra, *winding, &centroid);
+    EXPECT_LT((centroid - Eigen::Vector3d(2.5, 2.5, 2.5)).norm(), 1e-12);
+    for (size_t i = 0; i < tetra.size(); ++i)
+      EXPECT_GT(n[i].dot(tetra[i] - centroid), 0.0) << "vertex " << i;
+  }
+  EXPECT_LT(ComputeVertexNormals(tetra, inward)[1].dot(tetra[1] - Eigen::Vector3d(2.5, 2.5, 2.5)), 0.0);
+
   // A quad and a strip of four points become two triangles each, all facing +z.
   vtkNew<vtkPolyData> polyData;
   vtkNew<vtkPoints> points;

@@ -993,28 +993,37 @@ std::string vtkSlicerRegistrationWorkflowLogic::ComputeInitialAlignment()
   return "";
 }
 
-vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterInitialAlignment(double timestamp)
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterPairedPointStep(Step step,
+  const std::string& task, std::string (vtkSlicerRegistrationWorkflowLogic::*compute)(), const char* orderRole,
+  double timestamp, const std::function<std::string()>& describe)
 {
-  std::string problem = this->CheckStep(LandmarkAcquisition, "initial alignment");
+  std::string problem = this->CheckStep(step, task.c_str());
   if (!problem.empty())
   {
     return this->Refuse(problem);
   }
   if (!std::isfinite(timestamp))
   {
-    return this->Refuse("initial alignment: the timestamp must be finite");
+    return this->Refuse(task + ": the timestamp must be finite");
   }
-  Snapshot before = this->TakeSnapshot("register the initial alignment");
-  problem = this->ComputeInitialAlignment();
+  Snapshot before = this->TakeSnapshot("register the " + task);
+  problem = (this->*compute)();
   if (!problem.empty())
   {
     this->RestoreSnapshot(before);
-    return this->Refuse("initial alignment: " + problem);
+    return this->Refuse(task + ": " + problem);
   }
   this->PushUndo(std::move(before));
-  this->Highlight(this->GetMarkups(PlannedLandmarksRole()), -1);
-  this->CompleteStep(LandmarkAcquisition, timestamp);
-  return this->Accept("initial alignment: FRE " + Mm(this->GetResult("initialAlignmentFre")));
+  this->Highlight(this->GetMarkups(orderRole), -1);
+  this->CompleteStep(step, timestamp);
+  return this->Accept(task + ": " + describe());
+}
+
+vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterInitialAlignment(double timestamp)
+{
+  return this->RegisterPairedPointStep(LandmarkAcquisition, "initial alignment",
+    &vtkSlicerRegistrationWorkflowLogic::ComputeInitialAlignment, PlannedLandmarksRole(), timestamp,
+    [this] { return "FRE " + Mm(this->GetResult("initialAlignmentFre")); });
 }
 
 // --- 3. surface acquisition ---
@@ -1481,27 +1490,11 @@ std::string vtkSlicerRegistrationWorkflowLogic::ComputeSecondary()
 
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RegisterSecondary(double timestamp)
 {
-  std::string problem = this->CheckStep(SecondaryRegistration, "secondary registration");
-  if (!problem.empty())
-  {
-    return this->Refuse(problem);
-  }
-  if (!std::isfinite(timestamp))
-  {
-    return this->Refuse("secondary registration: the timestamp must be finite");
-  }
-  Snapshot before = this->TakeSnapshot("register the secondary registration");
-  problem = this->ComputeSecondary();
-  if (!problem.empty())
-  {
-    this->RestoreSnapshot(before);
-    return this->Refuse("secondary registration: " + problem);
-  }
-  this->PushUndo(std::move(before));
-  this->Highlight(this->GetMarkups(StoredFiducialsRole()), -1);
-  this->CompleteStep(SecondaryRegistration, timestamp);
-  return this->Accept("secondary registration: FRE " + Mm(this->GetResult("secondaryFre")) + " on " +
-    Number(this->GetResult("secondaryFiducialsUsed"), 3) + " fiducials");
+  return this->RegisterPairedPointStep(SecondaryRegistration, "secondary registration",
+    &vtkSlicerRegistrationWorkflowLogic::ComputeSecondary, StoredFiducialsRole(), timestamp, [this] {
+      return "FRE " + Mm(this->GetResult("secondaryFre")) + " on " +
+        Number(this->GetResult("secondaryFiducialsUsed"), 3) + " fiducials";
+    });
 }
 
 vtkSlicerRegistrationWorkflowLogic::Result vtkSlicerRegistrationWorkflowLogic::RefineSecondary(

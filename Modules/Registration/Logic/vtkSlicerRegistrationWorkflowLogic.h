@@ -341,6 +341,12 @@ protected:
 
   // The computations shared by the actions and Recompute; they write their
   // results and return "" or why they failed (nothing written then).
+  /// The two paired-point registrations (initial alignment, secondary) as
+  /// one undoable action: check the step, compute, clear the highlight of
+  /// the list followed, complete the step; `describe` words the result.
+  Result RegisterPairedPointStep(Step step, const std::string& task,
+    std::string (vtkSlicerRegistrationWorkflowLogic::*compute)(), const char* orderRole, double timestamp,
+    const std::function<std::string()>& describe);
   std::string ComputeInitialAlignment();
   std::string ComputePrimary();
   /// The primary registration's inputs into `job` ("" or why they do not suffice).
